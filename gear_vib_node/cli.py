@@ -1,0 +1,172 @@
+"""The ``gear-vib`` command line: simulate, params (the node, recording and analysis
+commands join here as they land).
+
+Every failure the user can cause (a bad key, value, file or path) ends with exit code 2
+and one clear line on stderr; nothing is half-written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from gear_vib_node.params import SCHEMA, ParamError, Params, parse_assignment
+from gear_vib_node.presets import DEFAULT_PRESET, PRESETS
+
+EXIT_USAGE = 2
+
+
+def _add_param_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--preset", default=DEFAULT_PRESET, choices=sorted(PRESETS),
+                        help=f"parameter preset (default {DEFAULT_PRESET})")
+    parser.add_argument("--params-file", action="append", default=[], metavar="F",
+                        help="YAML parameter file, nested or ROS ros__parameters form "
+                             "(repeatable; later files win)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one parameter, e.g. operating.speed_rpm=1200 "
+                             "(repeatable; wins over files)")
+
+
+def resolve_params(args: argparse.Namespace) -> Params:
+    """Defaults -> preset -> files -> --set, validated."""
+    overrides = dict(parse_assignment(a) for a in args.set)
+    return Params.resolve(args.preset, args.params_file, overrides)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``gear-vib``."""
+    parser = argparse.ArgumentParser(
+        prog="gear-vib",
+        description="Helical gear pair vibration (Mo et al. 2025, 7-DOF model).")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="run offline, as fast as possible, into a file")
+    sim.add_argument("--duration", type=float, required=True, metavar="S",
+                     help="simulated seconds of output")
+    sim.add_argument("--out", required=True, metavar="FILE.npz", help="output file")
+    sim.add_argument("--transient", type=float, default=0.0, metavar="S",
+                     help="simulated seconds to run and discard before output (default 0)")
+    sim.add_argument("--quiet", action="store_true", help="no progress or summary")
+    _add_param_options(sim)
+
+    par = sub.add_parser("params", help="list every parameter: value, unit, range, meaning")
+    par.add_argument("--format", choices=("table", "yaml", "json"), default="table")
+    _add_param_options(par)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "simulate":
+            return cmd_simulate(args)
+        if args.command == "params":
+            return cmd_params(args)
+    except ParamError as exc:
+        print(f"gear-vib: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:
+        print(f"gear-vib: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    return EXIT_USAGE
+
+
+def _check_positive(name: str, value: float, allow_zero: bool = False) -> None:
+    if value < 0 or (value == 0 and not allow_zero) or value != value:
+        bound = "[0, inf)" if allow_zero else "(0, inf)"
+        raise ParamError(f"{name}: {value:g} s is out of range; allowed {bound} s")
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """``gear-vib simulate``: run and write the file, with progress and a summary."""
+    from gear_vib_node.offline import run_offline
+    from gear_vib_node.outlets import outlet_for
+
+    _check_positive("--duration", args.duration)
+    _check_positive("--transient", args.transient, allow_zero=True)
+    params = resolve_params(args)
+    try:
+        outlet = outlet_for(args.out)
+    except ValueError as exc:
+        raise ParamError(str(exc)) from exc
+    progress = None if args.quiet else _progress_printer(args.duration)
+    if not args.quiet:
+        print(f"gear-vib: compiling and settling ({params['model.kind']} model, "
+              f"{params['operating.speed_rpm']:g} rpm, {params['operating.pinion_torque']:g} "
+              "N*m) ...", file=sys.stderr)
+    summary = run_offline(params, args.duration, [outlet], args.transient, progress)
+    if not args.quiet:
+        print(file=sys.stderr)
+        _print_summary(summary, Path(args.out))
+    return 0
+
+
+def _progress_printer(duration: float):
+    """A progress callback: an updating line on a terminal, sparse lines otherwise."""
+    tty = sys.stderr.isatty()
+    state = {"last": -1.0}
+
+    def show(fraction: float, wall: float) -> None:
+        now = time.monotonic()
+        if fraction < 1.0 and now - state["last"] < (0.5 if tty else 5.0):
+            return
+        state["last"] = now
+        rtf = fraction * duration / wall if wall > 0 else 0.0
+        eta = wall * (1 - fraction) / fraction if fraction > 0 else 0.0
+        line = (f"  {fraction * 100:5.1f} %  {fraction * duration:8.3f} / {duration:g} s "
+                f"simulated  {rtf:6.1f}x real time  eta {eta:5.1f} s")
+        print("\r" + line if tty else line, end="" if tty else "\n", file=sys.stderr,
+              flush=True)
+
+    return show
+
+
+def _print_summary(summary, out: Path) -> None:
+    s = summary
+    print(f"wrote {out}: {s.samples} samples, {s.simulated_s:.4g} s simulated")
+    print(f"set-up (compile, equilibrium, transient) {s.setup_wall_s:.2f} s; "
+          f"run {s.wall_s:.2f} s = {s.realtime_factor:.1f}x real time; "
+          f"{s.solver['steps']} steps, {s.solver['rejected']} rejected")
+    if s.steady is not None:
+        state = "reached" if s.steady.converged else "NOT reached"
+        print(f"steady state {state} after {s.steady.cycles} mesh cycles "
+              f"(last difference {s.steady.last_difference_m:.3g} m)")
+    print(s.stats.table())
+
+
+def cmd_params(args: argparse.Namespace) -> int:
+    """``gear-vib params``: every key with its resolved value, unit, range, description."""
+    import json
+
+    import yaml
+
+    from gear_vib_node.params import unflatten
+
+    params = resolve_params(args)
+    if args.format == "json":
+        print(json.dumps(params.values, indent=2, sort_keys=True))
+    elif args.format == "yaml":
+        print(yaml.safe_dump(unflatten(params.values), sort_keys=True), end="")
+    else:
+        for key, spec in SCHEMA.items():
+            value = params[key]
+            live = "live" if spec.live else "    "
+            print(f"{key:40s} {_show(value):>14s} {spec.unit:9s} {live} "
+                  f"{spec.range_text():24s} {spec.description}")
+    return 0
+
+
+def _show(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

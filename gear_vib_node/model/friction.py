@@ -1,0 +1,117 @@
+"""Sliding friction on the contact lines: Benedict-Kelley coefficient, integrated per line.
+
+mu = 0.0127 * 1.27/(1.27 - S) * log10(29.66 W' / (nu0 V_s V_r^2)), S = 1.1 Ra (um),
+W' the load per unit contact length (N/m), nu0 in cP, V_s sliding and V_r entraining
+speed (m/s), after He, Gunda & Singh (2007).
+
+Regularisation at the pitch point (V_s -> 0 sends the logarithm to infinity):
+1. |V_s| is floored at ``friction.min_sliding_speed`` inside the logarithm;
+2. mu is clamped to [mu_min, mu_max];
+3. the direction is tanh(V_s / v_eps) instead of sign(V_s).
+Each contact line is integrated in two pieces, split where V_s = 0 (the instantaneous
+pitch point, shifted by the vibration velocity), with 2-point Gauss-Legendre on each.
+All three steps and the split keep the friction force continuous in time, which the
+adaptive solver needs; the split makes the quadrature exact in the sign, so v_eps only
+matters for a spur pair, whose contact line has no extent along the path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gear_vib_node.model.jit import kernel
+
+# 2-point Gauss-Legendre on [0, 1]: exact for cubics; mu is a logarithm of a linear
+# function of rho1 on each piece, so two points carry it to ~1e-3 of the friction force
+_GX = np.array([0.5 - 0.5 / np.sqrt(3.0), 0.5 + 0.5 / np.sqrt(3.0)])
+_GW = np.array([0.5, 0.5])
+
+
+def bk_prefactor(ra_um: float) -> float:
+    """0.0127 * 1.27 / (1.27 - 1.1 Ra): the roughness factor of Benedict-Kelley."""
+    return 0.0127 * 1.27 / (1.27 - 1.1 * ra_um)
+
+
+@kernel(inline=True)
+def bk_mu(log_load, vs, vr, pref, v_min, mu_min, mu_max):
+    """Benedict-Kelley mu at sliding speed vs and entraining speed vr (m/s).
+
+    ``log_load`` is log10(29.66 W'/nu0), which is the same along all lines.
+    """
+    avs = abs(vs)
+    if avs < v_min:
+        avs = v_min
+    if vr < 1e-3:
+        vr = 1e-3
+    mu = pref * (log_load - np.log10(avs * vr * vr))
+    if mu < mu_min:
+        return mu_min
+    if mu > mu_max:
+        return mu_max
+    return mu
+
+
+@kernel(inline=True)
+def smooth_sign(v, v_eps):
+    """tanh(v / v_eps); exactly +-1 beyond 20 v_eps, where tanh rounds to it anyway."""
+    x = v / v_eps
+    if x > 20.0:
+        return 1.0
+    if x < -20.0:
+        return -1.0
+    return np.tanh(x)
+
+
+@kernel
+def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, vo,
+                  log_load, w_load, pref, v_min, v_eps, mu_min, mu_max):
+    """Friction on all contact lines (one tooth pair each).
+
+    rho1 = rho_a + sigma + w tan(beta_b) is the distance from the pinion's base tangent
+    point along the line of action (m), rho2 = dist_t - rho1; om1, om2 the pinion and gear
+    speeds (rad/s, each positive in its own sense of rotation); vo the off-line-of-action
+    vibration velocity (m/s); w_load the load per unit length W' (N/m).
+    V_s = om1 rho1 - om2 rho2 + vo; V_r = om1 rho1 + om2 rho2.
+
+    Returns (F_f, T_f1, T_f2, mu_mean): net friction force along the sliding direction (N),
+    the friction moments on pinion and gear (N*m) and the length-averaged mu.
+    """
+    f_tot = 0.0
+    t1 = 0.0
+    t2 = 0.0
+    mu_len = 0.0
+    len_tot = 0.0
+    om_sum = om1 + om2
+    # V_s is linear in rho1 and vanishes at rho_star
+    rho_star = (om2 * dist_t - vo) / om_sum if om_sum > 0.0 else 0.0
+    for j in range(n):
+        base = rho_a + sig[j]
+        a = w_lo[j]
+        b = w_hi[j]
+        if tan_bb > 0.0:
+            w_star = (rho_star - base) / tan_bb
+            cut = min(max(w_star, a), b)
+        else:
+            cut = b
+        for piece in range(2):
+            lo = a if piece == 0 else cut
+            hi = cut if piece == 0 else b
+            span = hi - lo
+            if span <= 0.0:
+                continue
+            for g in range(_GX.size):
+                w = lo + _GX[g] * span
+                rho1 = base + w * tan_bb
+                rho2 = dist_t - rho1
+                vs = om1 * rho1 - om2 * rho2 + vo
+                vr = om1 * rho1 + om2 * rho2
+                mu = bk_mu(log_load, vs, vr, pref, v_min, mu_min, mu_max)
+                dl = _GW[g] * span / cos_bb
+                fd = mu * w_load * smooth_sign(vs, v_eps) * dl
+                f_tot += fd
+                t1 += fd * rho1
+                t2 += fd * rho2
+                mu_len += mu * dl
+                len_tot += dl
+    mu_mean = mu_len / len_tot if len_tot > 0.0 else 0.0
+    return f_tot, t1, t2, mu_mean

@@ -1,0 +1,101 @@
+"""An offline run: the simulation, as fast as possible, into outlets, with progress."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gear_vib_node.outlets import Outlet, RunMeta
+from gear_vib_node.params import Params
+from gear_vib_node.signals import CHANNELS
+from gear_vib_node.simulation import Chunk, Simulation, SteadyReport
+
+
+@dataclass
+class ChannelStats:
+    """Running min, max, mean and RMS of every channel (streaming, O(1) memory)."""
+
+    n: int = 0
+    lo: np.ndarray = field(default_factory=lambda: np.full(len(CHANNELS), np.inf))
+    hi: np.ndarray = field(default_factory=lambda: np.full(len(CHANNELS), -np.inf))
+    total: np.ndarray = field(default_factory=lambda: np.zeros(len(CHANNELS)))
+    squares: np.ndarray = field(default_factory=lambda: np.zeros(len(CHANNELS)))
+
+    def add(self, chunk: Chunk) -> None:
+        """Fold one chunk in."""
+        data = np.column_stack([chunk.t, chunk.values])
+        self.n += data.shape[0]
+        self.lo = np.minimum(self.lo, data.min(axis=0))
+        self.hi = np.maximum(self.hi, data.max(axis=0))
+        self.total += data.sum(axis=0)
+        self.squares += (data * data).sum(axis=0)
+
+    def table(self) -> str:
+        """A fixed-width table, one channel a line, with units."""
+        rows = [f"{'channel':18s} {'unit':8s} {'min':>12s} {'max':>12s} {'mean':>12s} "
+                f"{'rms':>12s}"]
+        for i, ch in enumerate(CHANNELS.values()):
+            mean = self.total[i] / max(self.n, 1)
+            rms = math.sqrt(self.squares[i] / max(self.n, 1))
+            rows.append(f"{ch.name:18s} {ch.unit:8s} {self.lo[i]:12.5g} {self.hi[i]:12.5g} "
+                        f"{mean:12.5g} {rms:12.5g}")
+        return "\n".join(rows)
+
+
+@dataclass
+class RunSummary:
+    """What an offline run did: samples, timings, solver work, channel statistics."""
+
+    samples: int
+    simulated_s: float
+    setup_wall_s: float
+    wall_s: float
+    solver: dict[str, int]
+    stats: ChannelStats
+    steady: SteadyReport | None = None
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated seconds of output per wall second (set-up and compile excluded)."""
+        return self.simulated_s / self.wall_s if self.wall_s > 0 else math.inf
+
+
+Progress = Callable[[float, float], None]  # (fraction done, wall seconds so far)
+
+
+def run_offline(params: Params, duration: float, outlets: Sequence[Outlet],
+                transient: float = 0.0, progress: Progress | None = None) -> RunSummary:
+    """Simulate ``duration`` seconds of output after ``transient`` seconds discarded."""
+    t_setup = time.perf_counter()
+    sim = Simulation(params)
+    steady = None
+    if params["solver.steady_state"]:
+        steady = sim.settle(params["solver.steady_tol_m"], params["solver.steady_max_s"])
+    if transient > 0.0:
+        sim.skip(transient)
+    setup = time.perf_counter() - t_setup
+    for outlet in outlets:
+        outlet.open(RunMeta.of(params))
+    stats = ChannelStats()
+    n_total = int(round(duration * sim.fs))
+    per_chunk = max(1, int(round(params["output.chunk_s"] * sim.fs)))
+    done = 0
+    t0 = time.perf_counter()
+    try:
+        while done < n_total:
+            chunk = sim.run_samples(min(per_chunk, n_total - done))
+            for outlet in outlets:
+                outlet.write(chunk)
+            stats.add(chunk)
+            done += len(chunk)
+            if progress is not None:
+                progress(done / n_total, time.perf_counter() - t0)
+    finally:
+        for outlet in outlets:
+            outlet.close()
+    wall = time.perf_counter() - t0
+    return RunSummary(done, done / sim.fs, setup, wall, sim.solver_stats(), stats, steady)

@@ -1,0 +1,463 @@
+"""The one parameter schema: keys, types, defaults, units, ranges, descriptions.
+
+Every parameter is defined once, here. The same table drives CLI ``--set key=value``, YAML
+parameter files (nested or the ROS ``/**: ros__parameters:`` form), validation, the
+``gear-vib params`` listing and, later, ROS ``declare_parameter`` descriptors.
+
+Values are SI unless the key's suffix says otherwise (``_mm``, ``_deg``, ``_um``, ``_rpm``,
+``_cp``, ``_kgmm2``). Geometry keys keep the units gear tables are written in, because that
+is how users copy them from drawings; the model converts once, in ``model.geometry``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = [
+    "SCHEMA",
+    "Param",
+    "ParamError",
+    "Params",
+    "flatten",
+    "load_yaml",
+    "parse_assignment",
+]
+
+
+class ParamError(ValueError):
+    """A parameter problem, phrased for the user: it names the key, the value and the range."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One schema entry.
+
+    ``lo``/``hi`` bound the value (or every element of a list); ``lo_open``/``hi_open``
+    make a bound exclusive. ``choices`` restricts strings. ``live`` marks keys that may
+    change while the node streams (ROS read-only is ``not live``).
+    """
+
+    key: str
+    type: str  # "float" | "int" | "bool" | "str" | "float_list"
+    default: Any
+    unit: str
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+    live: bool = False
+    why: str = ""  # the reason for the range, appended to range errors
+
+    def range_text(self) -> str:
+        """The allowed range in interval notation, e.g. ``(1, 2)`` or ``[0, 1.154) um``."""
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        if self.type == "bool":
+            return "true or false"
+        if self.lo is None and self.hi is None:
+            return "any"
+        left = "(" if self.lo_open or self.lo is None else "["
+        right = ")" if self.hi_open or self.hi is None else "]"
+        lo = "-inf" if self.lo is None else _fmt(self.lo)
+        hi = "inf" if self.hi is None else _fmt(self.hi)
+        text = f"{left}{lo}, {hi}{right}"
+        return f"{text} {self.unit}" if self.unit not in ("", "-") else text
+
+    def coerce(self, value: Any) -> Any:
+        """Convert ``value`` (a YAML scalar, a string from ``--set``) to this key's type."""
+        try:
+            return _COERCE[self.type](value)
+        except (TypeError, ValueError) as exc:
+            raise ParamError(
+                f"{self.key}: {value!r} is not a valid {self.type}"
+                f" (expected {self.type}, range {self.range_text()})"
+            ) from exc
+
+    def check(self, value: Any) -> None:
+        """Raise ParamError unless the (already coerced) value lies in range."""
+        if self.choices and value not in self.choices:
+            raise ParamError(f"{self.key}: {value!r} is not allowed; {self.range_text()}")
+        values = value if self.type == "float_list" else [value]
+        if self.type in ("bool", "str"):
+            return
+        for v in values:
+            if not math.isfinite(v):
+                raise ParamError(f"{self.key}: {v!r} is not finite; allowed {self.range_text()}")
+            low_bad = self.lo is not None and (v <= self.lo if self.lo_open else v < self.lo)
+            high_bad = self.hi is not None and (v >= self.hi if self.hi_open else v > self.hi)
+            if low_bad or high_bad:
+                unit = "" if self.unit in ("", "-") else f" {self.unit}"
+                reason = f" ({self.why})" if self.why else ""
+                raise ParamError(f"{self.key}: {_fmt(v)}{unit} is out of range; allowed "
+                                 f"{self.range_text()}{reason}")
+
+
+def _fmt(x: float) -> str:
+    return f"{x:g}"
+
+
+def _to_bool(v: Any) -> bool:
+    if isinstance(v, bool):
+        return v
+    if isinstance(v, str) and v.strip().lower() in ("true", "1", "yes", "on"):
+        return True
+    if isinstance(v, str) and v.strip().lower() in ("false", "0", "no", "off"):
+        return False
+    raise ValueError(v)
+
+
+def _to_float(v: Any) -> float:
+    if isinstance(v, bool):
+        raise ValueError(v)
+    return float(v)
+
+
+def _to_int(v: Any) -> int:
+    if isinstance(v, bool):
+        raise ValueError(v)
+    f = float(v)
+    if not f.is_integer():
+        raise ValueError(v)
+    return int(f)
+
+
+def _to_str(v: Any) -> str:
+    if not isinstance(v, str):
+        raise ValueError(v)
+    return v
+
+
+def _to_float_list(v: Any) -> list[float]:
+    if isinstance(v, str):
+        v = yaml.safe_load(v) if v.strip() else []
+        if not isinstance(v, list):
+            v = [v]
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        v = [v]
+    return [_to_float(x) for x in v]
+
+
+_COERCE = {
+    "float": _to_float,
+    "int": _to_int,
+    "bool": _to_bool,
+    "str": _to_str,
+    "float_list": _to_float_list,
+}
+
+
+def _p(key: str, type_: str, default: Any, unit: str, description: str, **kw: Any) -> Param:
+    return Param(key, type_, default, unit, description, **kw)
+
+
+# Defaults are the paper's Table 2 pair (preset mo2025_table2); presets.py documents every
+# value the paper leaves out.
+SCHEMA: dict[str, Param] = {
+    p.key: p
+    for p in [
+        # --- operating point --------------------------------------------------------
+        _p("operating.speed_rpm", "float", 1000.0, "rpm",
+           "Mean pinion (driver) speed n1; the pinion rotation is prescribed.",
+           lo=0.0, hi=30000.0, lo_open=True, live=True),
+        _p("operating.pinion_torque", "float", 50.0, "N*m",
+           "Nominal input torque T1 on the pinion. The gear carries the resisting load torque "
+           "T2 = T1*Z2/Z1 (ideal ratio), constant in time.",
+           lo=0.0, hi=1.0e5, live=True),
+        _p("operating.speed_fluctuation_hz", "float", 0.0, "Hz",
+           "Base frequency w/(2*pi) of the harmonic pinion speed fluctuation (Eq. 1).",
+           lo=0.0, hi=1.0e5),
+        _p("operating.speed_fluctuation_amplitudes", "float_list", [], "-",
+           "Relative amplitudes lambda_i of harmonics i=1,2,.. of the pinion speed; "
+           "empty means constant speed.", lo=0.0, hi=0.5, hi_open=True),
+        _p("operating.speed_fluctuation_phases", "float_list", [], "rad",
+           "Phases phi_i of the speed harmonics; missing entries are 0.",
+           lo=-100.0, hi=100.0),
+        # --- gear geometry -----------------------------------------------------------
+        _p("gear.teeth_pinion", "int", 23, "-", "Number of teeth Z1 of the pinion (driver).",
+           lo=6, hi=400),
+        _p("gear.teeth_gear", "int", 47, "-", "Number of teeth Z2 of the gear (driven).",
+           lo=6, hi=1000),
+        _p("gear.module_mm", "float", 2.5, "mm", "Normal module m_n.", lo=0.1, hi=100.0),
+        _p("gear.helix_angle_deg", "float", 8.0, "deg",
+           "Helix angle beta at the pitch circle (0 gives a spur pair).", lo=0.0, hi=45.0),
+        _p("gear.pressure_angle_deg", "float", 20.0, "deg", "Normal pressure angle alpha_n.",
+           lo=10.0, hi=35.0),
+        _p("gear.face_width_mm", "float", 30.0, "mm", "Face width L (initial contact width).",
+           lo=1.0, hi=1000.0, lo_open=False),
+        _p("gear.addendum_factor", "float", 1.0, "-", "Addendum (tooth top height) factor h_a*.",
+           lo=0.5, hi=1.5),
+        _p("gear.backlash_um", "float", 120.0, "um",
+           "Nominal normal backlash 2*C_b; the model uses b0 = half of it per flank.",
+           lo=0.0, hi=5000.0),
+        _p("gear.centre_line_angle_deg", "float", 0.0, "deg",
+           "Angle beta0 of the initial centre line (gear to pinion) from the x axis.",
+           lo=-180.0, hi=180.0),
+        # --- masses ------------------------------------------------------------------
+        _p("mass.pinion_kg", "float", 0.78, "kg", "Pinion mass m1.", lo=0.0, hi=1e5,
+           lo_open=True),
+        _p("mass.gear_kg", "float", 3.28, "kg", "Gear mass m2.", lo=0.0, hi=1e5, lo_open=True),
+        _p("mass.pinion_inertia_kgmm2", "float", 501.6, "kg*mm^2",
+           "Pinion polar inertia J1 (used only for the drive torque report).",
+           lo=0.0, hi=1e10, lo_open=True),
+        _p("mass.gear_inertia_kgmm2", "float", 8748.0, "kg*mm^2", "Gear polar inertia J2.",
+           lo=0.0, hi=1e10, lo_open=True),
+        # --- supports ----------------------------------------------------------------
+        _p("supports.bearing_stiffness", "float", 5.0e8, "N/m",
+           "Radial bearing stiffness k_b (x and y), in series with the shaft.",
+           lo=0.0, hi=1e13, lo_open=True),
+        _p("supports.shaft_stiffness_xy", "float", 6.17e6, "N/m",
+           "Lateral shaft stiffness k_j (x and y), in series with the bearing.",
+           lo=0.0, hi=1e13, lo_open=True),
+        _p("supports.axial_stiffness", "float", 5.0e8, "N/m", "Axial (z) support stiffness.",
+           lo=0.0, hi=1e13, lo_open=True),
+        _p("supports.damping_ratio", "float", 0.05, "-",
+           "Support damping ratio xi_s; c = 2*xi_s*sqrt(m*k) per direction.", lo=0.0, hi=2.0),
+        # --- mesh --------------------------------------------------------------------
+        _p("mesh.damping_ratio", "float", 0.025, "-",
+           "Mesh damping ratio xi_m; c_m = 2*xi_m*sqrt(k_mean*J2/R2b^2).", lo=0.0, hi=2.0),
+        _p("mesh.iso_cm", "float", 0.8, "-", "ISO 6336-1 theoretical-to-real factor C_M.",
+           lo=0.1, hi=2.0),
+        _p("mesh.iso_cr", "float", 1.0, "-", "ISO 6336-1 gear blank factor C_R (1 = solid).",
+           lo=0.1, hi=2.0),
+        _p("mesh.iso_cb", "float", 0.975, "-", "ISO 6336-1 basic rack factor C_B.",
+           lo=0.1, hi=2.0),
+        # --- surface / fractal backlash ----------------------------------------------
+        _p("surface.ra_um", "float", 0.1, "um",
+           "Arithmetic mean roughness Ra. Benedict-Kelley needs S = 1.1*Ra < 1.27 um.",
+           lo=0.0, hi=1.27 / 1.1, hi_open=True, live=True,
+           why="Benedict-Kelley friction needs S = 1.1*Ra below 1.27 um"),
+        _p("surface.fractal_dimension", "float", 1.1, "-",
+           "Weierstrass-Mandelbrot fractal dimension D.", lo=1.0, hi=2.0, lo_open=True,
+           hi_open=True, live=True),
+        _p("surface.fractal_gamma", "float", 1.5, "-",
+           "W-M frequency ratio gamma (> 1).", lo=1.0, hi=4.0, lo_open=True),
+        _p("surface.fractal_n_low", "int", 0, "-", "Lowest W-M index n_l.", lo=0, hi=30),
+        _p("surface.fractal_n_high", "int", 6, "-",
+           "Highest W-M index n_h; the top wave count round(N_s*gamma^n_h) per mesh cycle "
+           "bounds the solver's work.", lo=0, hi=40),
+        _p("surface.fractal_ns", "float", 2.0, "-",
+           "W-M base wave count N_s per mesh cycle.", lo=0.0, hi=100.0, lo_open=True),
+        # --- friction -----------------------------------------------------------------
+        _p("friction.viscosity_cp", "float", 10.0, "cP",
+           "Dynamic oil viscosity nu0 in the Benedict-Kelley formula.", lo=0.0, hi=1e4,
+           lo_open=True),
+        _p("friction.min_sliding_speed", "float", 0.02, "m/s",
+           "Floor on |V_s| inside the Benedict-Kelley logarithm (pitch-point regularisation).",
+           lo=0.0, hi=10.0, lo_open=True),
+        _p("friction.sign_speed", "float", 0.005, "m/s",
+           "Width v_eps of the smoothed sign tanh(V_s/v_eps) of the friction force.",
+           lo=0.0, hi=10.0, lo_open=True),
+        _p("friction.mu_min", "float", 0.0, "-", "Lower clamp on the friction coefficient.",
+           lo=0.0, hi=1.0),
+        _p("friction.mu_max", "float", 0.2, "-", "Upper clamp on the friction coefficient.",
+           lo=0.0, hi=1.0),
+        # --- model switches ---------------------------------------------------------
+        _p("model.kind", "str", "present", "-",
+           "present: time-varying centre distance, pressure angle, backlash and contact "
+           "geometry; traditional: all of them fixed at nominal (the paper's Ref. [29]).",
+           choices=("present", "traditional")),
+        _p("model.friction", "bool", True, "-", "Sliding friction on the tooth flanks.",
+           live=True),
+        _p("model.fractal", "bool", True, "-", "Fractal (W-M) backlash from roughness.",
+           live=True),
+        _p("model.gravity", "bool", True, "-", "Gravity along -y on both gears."),
+        # --- solver -------------------------------------------------------------------
+        _p("solver.rtol", "float", 1e-5, "-", "Relative tolerance of the adaptive RK.",
+           lo=1e-13, hi=1e-2),
+        _p("solver.atol", "float", 1e-9, "m",
+           "Absolute tolerance on displacements (velocities are scaled by the mesh "
+           "angular frequency).", lo=1e-16, hi=1e-4),
+        _p("solver.max_step_s", "float", 1e-4, "s", "Largest step the solver may take.",
+           lo=0.0, hi=1.0, lo_open=True),
+        _p("solver.steady_state", "bool", False, "-",
+           "Before output, run until two consecutive mesh cycles of dte_loa differ by less "
+           "than solver.steady_tol_m (the paper's criterion).", ),
+        _p("solver.steady_tol_m", "float", 1e-8, "m", "Steady-state tolerance on dte_loa.",
+           lo=0.0, hi=1e-3, lo_open=True),
+        _p("solver.steady_max_s", "float", 10.0, "s",
+           "Give up on steady state after this much simulated time.", lo=0.0, hi=1e4,
+           lo_open=True),
+        # --- output / pacing ----------------------------------------------------------
+        _p("output.sample_rate_hz", "float", 51200.0, "Hz", "Uniform output sample rate fs.",
+           lo=0.0, hi=1e7, lo_open=True),
+        _p("output.chunk_s", "float", 0.05, "s", "Simulated time per chunk (one message).",
+           lo=0.0, hi=60.0, lo_open=True),
+        _p("realtime.factor", "float", 1.0, "-",
+           "Pacing of the node: 1 = wall-clock, k = k times faster, 0 = as fast as possible.",
+           lo=0.0, hi=1e6, live=True),
+    ]
+}
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested mapping -> dotted keys. Lists are values, not subtrees."""
+    flat: dict[str, Any] = {}
+    for k, v in tree.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            flat.update(flatten(v, key + "."))
+        else:
+            flat[key] = v
+    return flat
+
+
+def unflatten(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """Dotted keys -> nested mapping (the YAML form)."""
+    tree: dict[str, Any] = {}
+    for key, value in flat.items():
+        node = tree
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    return tree
+
+
+def suggest(key: str) -> str:
+    """A ' Did you mean ...?' hint with the closest valid keys, or ''."""
+    close = difflib.get_close_matches(key, SCHEMA.keys(), n=3, cutoff=0.5)
+    if not close:
+        leaf = key.rsplit(".", 1)[-1]
+        close = [k for k in SCHEMA if k.rsplit(".", 1)[-1] == leaf]
+    return f" Did you mean: {', '.join(close)}?" if close else ""
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a parameter file: nested YAML, dotted keys, or ROS ``/**: ros__parameters:``.
+
+    Returns dotted keys to raw values (validated later, by ``Params``).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ParamError(f"parameter file {path}: cannot read ({exc.strerror})") from exc
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParamError(f"parameter file {path}: malformed YAML: {exc}") from exc
+    if doc is None:
+        return {}
+    if not isinstance(doc, Mapping):
+        raise ParamError(f"parameter file {path}: expected a mapping at top level, "
+                         f"got {type(doc).__name__}")
+    return flatten(_strip_ros_wrapper(doc))
+
+
+def _strip_ros_wrapper(doc: Mapping[str, Any]) -> Mapping[str, Any]:
+    """Unwrap ``<node or /**>: ros__parameters: {...}`` (ROS 2 params-file form)."""
+    if len(doc) == 1:
+        (inner,) = doc.values()
+        if isinstance(inner, Mapping) and "ros__parameters" in inner:
+            return inner["ros__parameters"]
+    return doc
+
+
+def parse_assignment(text: str) -> tuple[str, str]:
+    """Split a CLI ``key=value`` into its parts."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise ParamError(f"--set {text!r}: expected key=value, e.g. operating.speed_rpm=1200")
+    return key.strip(), value.strip()
+
+
+@dataclass
+class Params:
+    """A resolved, validated parameter set (dotted key -> typed value)."""
+
+    values: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def resolve(
+        cls,
+        preset: str | None = None,
+        files: Iterable[str | Path] = (),
+        overrides: Mapping[str, Any] | None = None,
+    ) -> Params:
+        """Schema defaults, then the preset, then files in order, then overrides."""
+        from gear_vib_node.presets import preset_values
+
+        params = cls({k: p.default for k, p in SCHEMA.items()})
+        params = params.updated(preset_values(preset))
+        for f in files:
+            params = params.updated(load_yaml(f))
+        return params.updated(overrides or {})
+
+    def updated(self, changes: Mapping[str, Any]) -> Params:
+        """A new validated Params with ``changes`` applied; self is left untouched."""
+        values = dict(self.values)
+        for key, raw in changes.items():
+            if key not in SCHEMA:
+                raise ParamError(f"unknown parameter {key!r}.{suggest(key)}")
+            spec = SCHEMA[key]
+            value = spec.coerce(raw)
+            spec.check(value)
+            values[key] = value
+        new = Params(values)
+        new.check_consistency()
+        return new
+
+    def check_consistency(self) -> None:
+        """Cross-key rules the single-key ranges cannot state."""
+        v = self.values
+        if v["friction.mu_min"] > v["friction.mu_max"]:
+            raise ParamError(
+                f"friction.mu_min: {v['friction.mu_min']:g} exceeds friction.mu_max "
+                f"{v['friction.mu_max']:g}; allowed [0, friction.mu_max]"
+            )
+        if v["surface.fractal_n_low"] > v["surface.fractal_n_high"]:
+            raise ParamError(
+                f"surface.fractal_n_low: {v['surface.fractal_n_low']} exceeds "
+                f"surface.fractal_n_high {v['surface.fractal_n_high']}; allowed [0, n_high]"
+            )
+        top = math.floor(v["surface.fractal_ns"] * v["surface.fractal_gamma"]
+                         ** v["surface.fractal_n_high"] + 0.5)
+        if top > MAX_FRACTAL_WAVES:
+            raise ParamError(
+                f"surface.fractal_n_high: {v['surface.fractal_n_high']} gives {top} waves per "
+                f"mesh cycle (N_s*gamma^n_h); allowed at most {MAX_FRACTAL_WAVES}, since the "
+                "solver must resolve the highest wave"
+            )
+        n_amp = len(v["operating.speed_fluctuation_amplitudes"])
+        if n_amp > MAX_SPEED_HARMONICS:
+            raise ParamError(
+                f"operating.speed_fluctuation_amplitudes: {n_amp} harmonics given; allowed at "
+                f"most {MAX_SPEED_HARMONICS}"
+            )
+        if n_amp and v["operating.speed_fluctuation_hz"] <= 0.0:
+            raise ParamError(
+                "operating.speed_fluctuation_hz: 0 Hz with non-empty amplitudes; allowed "
+                "(0, 1e+05] Hz when amplitudes are given"
+            )
+        if sum(v["operating.speed_fluctuation_amplitudes"]) >= 1.0:
+            raise ParamError(
+                "operating.speed_fluctuation_amplitudes: the amplitudes sum to "
+                f"{sum(v['operating.speed_fluctuation_amplitudes']):g}; allowed below 1, "
+                "or the pinion would turn backwards"
+            )
+
+    def __getitem__(self, key: str) -> Any:
+        return self.values[key]
+
+    def to_json(self) -> str:
+        """The resolved parameters as JSON (sorted dotted keys), stored with every output."""
+        return json.dumps(self.values, sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> Params:
+        """Rebuild (and re-validate) from ``to_json`` output."""
+        return cls({k: p.default for k, p in SCHEMA.items()}).updated(json.loads(text))
+
+
+MAX_FRACTAL_WAVES = 200
+MAX_SPEED_HARMONICS = 8

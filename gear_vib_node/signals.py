@@ -1,0 +1,71 @@
+"""The channel vocabulary shared by npz, ROS arrays, MCAP and plots.
+
+Each channel has a name, a unit and a description. The compiled model fills the channels
+(less ``t``) in the order of ``model.equations.OUTPUTS``; this module is where they get
+their units and meaning, and where a layout label such as ``t[s],dte_loa[m]`` is made.
+Channels are only ever added, never renamed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gear_vib_node.model.equations import OUTPUTS
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One named signal: unit (SI) and what it is."""
+
+    name: str
+    unit: str
+    description: str
+
+
+CHANNELS: dict[str, Channel] = {
+    c.name: c
+    for c in [
+        Channel("t", "s", "simulation time of the sample; t = 0 at the start of the run"),
+        Channel("dte_loa", "m", "dynamic transmission error delta_L along the line of action "
+                "(includes the backlash: contact when dte_loa > backlash)"),
+        Channel("dte_oloa", "m", "relative displacement delta_O off the line of action "
+                "(the sliding direction)"),
+        Channel("dte_loa_rate", "m/s", "rate of dte_loa, for phase portraits"),
+        Channel("mesh_force", "N", "normal mesh force F_m (positive on the drive flank)"),
+        Channel("friction_force", "N", "net sliding friction force F_f along the sliding "
+                "direction, summed over the tooth pairs"),
+        Channel("mesh_stiffness", "N/m", "instantaneous mesh stiffness k_m"),
+        Channel("backlash", "m", "total backlash b_t = b0 + Delta_b cos(beta) + Delta_b_f"),
+        Channel("fractal_backlash", "m", "fractal part Delta_b_f of the backlash"),
+        Channel("contact_pairs", "1", "number of tooth pairs in the zone of action"),
+        Channel("mu", "1", "friction coefficient, averaged along the contact lines"),
+        Channel("drive_torque", "N*m", "torque the drive must supply to the pinion "
+                "(mesh + friction + inertia)"),
+        Channel("centre_distance", "m", "instantaneous centre distance d"),
+        Channel("pressure_angle", "rad", "working transverse pressure angle a_n"),
+        Channel("acc_x1", "m/s^2", "pinion acceleration, x"),
+        Channel("acc_y1", "m/s^2", "pinion acceleration, y"),
+        Channel("acc_z1", "m/s^2", "pinion acceleration, z (axial)"),
+        Channel("acc_x2", "m/s^2", "gear acceleration, x"),
+        Channel("acc_y2", "m/s^2", "gear acceleration, y"),
+        Channel("acc_z2", "m/s^2", "gear acceleration, z (axial)"),
+        Channel("acc_theta2", "rad/s^2", "gear angular acceleration (clockwise positive)"),
+    ]
+}
+
+if tuple(CHANNELS)[1:] != OUTPUTS:  # the compiled model and the vocabulary must agree
+    raise ImportError("signals.CHANNELS and model.equations.OUTPUTS differ in names or order")
+
+
+def label(names: list[str] | tuple[str, ...]) -> str:
+    """The MultiArray dim label for these channels, e.g. ``t[s],dte_loa[m]``."""
+    return ",".join(f"{n}[{CHANNELS[n].unit}]" for n in names)
+
+
+def parse_label(text: str) -> list[tuple[str, str]]:
+    """Inverse of ``label``: [(name, unit), ...]."""
+    out = []
+    for part in text.split(","):
+        name, _, unit = part.partition("[")
+        out.append((name, unit.rstrip("]")))
+    return out

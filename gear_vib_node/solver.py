@@ -1,0 +1,254 @@
+"""Compiled adaptive Dormand-Prince 5(4) with dense output, resumable across chunks.
+
+The integrator never steps to a chunk boundary. It steps on its own grid, and each output
+time is filled by the step that contains it, from the step's quartic dense-output
+polynomial (Shampine's, as in scipy's RK45). A step that reaches past the end of a chunk
+is kept in the carried state and serves the next chunk's first samples. A run cut into
+chunks therefore performs the very same floating-point operations as one long run.
+
+Error control: the usual weighted RMS norm, with tolerance atol_i + rtol*max(|y_old|,|y_new|)
+per component. Velocities get atol * VELOCITY_SCALE (a 1 kHz angular frequency), so one
+``solver.atol`` in metres governs displacements and velocities alike.
+
+No Python runs per step: ``advance`` loops in numba over steps and output samples, and
+evaluates every output channel at each sample from the equations of motion.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gear_vib_node.model.equations import N_AUX, N_DOF, N_STATE, evaluate, scratch
+from gear_vib_node.model.jit import kernel
+
+VELOCITY_SCALE = 2.0 * np.pi * 1000.0  # 1/s
+
+# Dormand-Prince 5(4) tableau (Dormand & Prince 1980)
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
+_A = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [1 / 5, 0.0, 0.0, 0.0, 0.0],
+    [3 / 40, 9 / 40, 0.0, 0.0, 0.0],
+    [44 / 45, -56 / 15, 32 / 9, 0.0, 0.0],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+])
+_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+# dense output, Shampine (1986): y(t0 + x h) = y0 + h sum_s K_s sum_j P[s, j] x^(j+1)
+_P = np.array([
+    [1.0, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+    [0.0, 0.0, 0.0, 0.0],
+    [0.0, 131558114200 / 32700410799, -68118460800 / 10900136933,
+     87487479700 / 32700410799],
+    [0.0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+    [0.0, 127303824393 / 49829197408, -318862633887 / 49829197408,
+     701980252875 / 199316789632],
+    [0.0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+    [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+])
+
+# slots of the scalar part of the carried state
+S_T, S_H, S_TOLD, S_HLAST, S_STEPS, S_REJECTED, S_NFEV, S_ERRPREV = range(8)
+N_SCALARS = 8
+
+STATUS_OK = 0
+STATUS_STEP_UNDERFLOW = 1
+STATUS_NOT_FINITE = 2
+
+
+@dataclass
+class SolverState:
+    """Everything the integrator carries from one chunk to the next.
+
+    ``y`` is the state at ``scalars[S_T]`` (the end of the last accepted step), ``f`` its
+    derivative (first-same-as-last), and ``y_old``/``K`` the last step's start and stages,
+    from which the dense output of times in [t_old, t] is taken.
+    """
+
+    y: np.ndarray
+    f: np.ndarray
+    y_old: np.ndarray
+    K: np.ndarray
+    scalars: np.ndarray
+    sig: np.ndarray = field(default_factory=lambda: scratch()[0])
+    wlo: np.ndarray = field(default_factory=lambda: scratch()[1])
+    whi: np.ndarray = field(default_factory=lambda: scratch()[2])
+
+    @classmethod
+    def start(cls, t0: float, y0: np.ndarray, h0: float) -> SolverState:
+        """A fresh state at (t0, y0) with first trial step h0 (s); f is filled on first use."""
+        scalars = np.zeros(N_SCALARS)
+        scalars[S_T] = t0
+        scalars[S_TOLD] = t0
+        scalars[S_H] = h0
+        scalars[S_HLAST] = -1.0  # marks f as not yet evaluated
+        scalars[S_ERRPREV] = 1e-4
+        y0 = np.ascontiguousarray(y0, dtype=np.float64)
+        return cls(y=y0.copy(), f=np.zeros(N_STATE), y_old=y0.copy(),
+                   K=np.zeros((7, N_STATE)), scalars=scalars)
+
+    @property
+    def t(self) -> float:
+        """Time (s) of the last accepted step's end."""
+        return float(self.scalars[S_T])
+
+    def copy(self) -> SolverState:
+        """An independent copy (for a second trajectory, e.g. the Lyapunov estimate)."""
+        return SolverState(self.y.copy(), self.f.copy(), self.y_old.copy(), self.K.copy(),
+                           self.scalars.copy())
+
+
+def tolerance_vector(atol: float) -> np.ndarray:
+    """Per-component absolute tolerances: atol for displacements, scaled for velocities."""
+    tol = np.full(N_STATE, atol)
+    tol[N_DOF:] *= VELOCITY_SCALE
+    return tol
+
+
+@kernel
+def _dense(x, h, y_old, K, out):
+    """Fill ``out`` with the dense-output state at fraction x in [0, 1] of a step of size h."""
+    x2 = x * x
+    x3 = x2 * x
+    x4 = x3 * x
+    for i in range(out.size):
+        acc = 0.0
+        for s in range(7):
+            acc += K[s, i] * (_P[s, 0] * x + _P[s, 1] * x2 + _P[s, 2] * x3 + _P[s, 3] * x4)
+        out[i] = y_old[i] + h * acc
+
+
+@kernel
+def _step(t, h, y, f, K, y_new, ytmp, p, fr, sp, sig, wlo, whi, aux):
+    """One trial DP5 step from (t, y) with derivative f. Fills K, y_new; returns error vec
+    in ``ytmp`` (unscaled)."""
+    n = y.size
+    for i in range(n):
+        K[0, i] = f[i]
+    for s in range(1, 6):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _A[s, j] * K[j, i]
+            ytmp[i] = y[i] + h * acc
+        evaluate(t + _C[s] * h, ytmp, p, fr, sp, sig, wlo, whi, K[s], aux)
+    for i in range(n):
+        acc = 0.0
+        for s in range(6):
+            acc += _B[s] * K[s, i]
+        y_new[i] = y[i] + h * acc
+    evaluate(t + h, y_new, p, fr, sp, sig, wlo, whi, K[6], aux)
+    for i in range(n):
+        acc = 0.0
+        for s in range(7):
+            acc += _E[s] * K[s, i]
+        ytmp[i] = h * acc
+
+
+@kernel
+def advance(t_out, y, f, y_old, K, sc, sig, wlo, whi, p, fr, sp, rtol, atol, max_step,
+            out_y, out_aux):
+    """Integrate until every time in ``t_out`` (ascending, >= the last step's start) is
+    filled: the state into out_y, the channels into out_aux.
+
+    Mutates the carried state (y, f, y_old, K, sc) in place. Returns (status, n_filled).
+    """
+    n = y.size
+    y_new = np.empty(n)
+    ytmp = np.empty(n)
+    aux = np.empty(N_AUX)
+    dydt = np.empty(n)
+    if sc[S_HLAST] < 0.0:  # fresh start: derivative at t0, empty step
+        evaluate(sc[S_T], y, p, fr, sp, sig, wlo, whi, f, aux)
+        sc[S_NFEV] += 1
+        sc[S_HLAST] = 0.0
+        for i in range(n):
+            y_old[i] = y[i]
+            for s in range(7):
+                K[s, i] = f[i]
+    k = 0
+    n_out = t_out.size
+    h = sc[S_H]
+    while k < n_out:
+        t_target = t_out[k]
+        if t_target <= sc[S_T]:
+            # inside the last accepted step
+            hl = sc[S_HLAST]
+            if hl > 0.0:
+                _dense((t_target - sc[S_TOLD]) / hl, hl, y_old, K, out_y[k])
+            else:
+                for i in range(n):
+                    out_y[k, i] = y[i]
+            evaluate(t_target, out_y[k], p, fr, sp, sig, wlo, whi, dydt, out_aux[k])
+            k += 1
+            continue
+        # take one step forward
+        t = sc[S_T]
+        if h > max_step:
+            h = max_step
+        min_h = 1e-14 * max(abs(t), 1.0)
+        while True:
+            if h < min_h:
+                sc[S_H] = h
+                return STATUS_STEP_UNDERFLOW, k
+            _step(t, h, y, f, K, y_new, ytmp, p, fr, sp, sig, wlo, whi, aux)
+            sc[S_NFEV] += 6
+            err = 0.0
+            for i in range(n):
+                scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
+                e = ytmp[i] / scale
+                err += e * e
+            err = np.sqrt(err / n)
+            if not np.isfinite(err):
+                h *= 0.25
+                sc[S_REJECTED] += 1
+                continue
+            if err <= 1.0:
+                break
+            h *= max(0.2, 0.9 * err ** -0.2)
+            sc[S_REJECTED] += 1
+        # accept
+        for i in range(n):
+            y_old[i] = y[i]
+            y[i] = y_new[i]
+            f[i] = K[6, i]
+        for i in range(n):
+            if not np.isfinite(y[i]):
+                return STATUS_NOT_FINITE, k
+        sc[S_TOLD] = t
+        sc[S_T] = t + h
+        sc[S_HLAST] = h
+        sc[S_STEPS] += 1
+        # PI step control (Gustafsson): the memory of the last error damps the
+        # accept/reject oscillation that plain control shows on this oscillatory problem
+        err_c = max(err, 1e-10)
+        factor = 0.9 * err_c ** -0.14 * sc[S_ERRPREV] ** 0.08
+        h *= min(5.0, max(0.2, factor))
+        sc[S_ERRPREV] = err_c
+        sc[S_H] = h
+    return STATUS_OK, k
+
+
+def advance_to(state: SolverState, t_out: np.ndarray, p: np.ndarray, fr: np.ndarray,
+               sp: np.ndarray, rtol: float, atol_vec: np.ndarray, max_step: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Python entry: fill outputs at ``t_out`` (s). Returns (states, channels).
+
+    Raises RuntimeError if the solver fails (step underflow or a non-finite state).
+    """
+    t_out = np.ascontiguousarray(t_out, dtype=np.float64)
+    n = t_out.size
+    out_y = np.empty((n, N_STATE))
+    out_aux = np.empty((n, N_AUX))
+    status, filled = advance(t_out, state.y, state.f, state.y_old, state.K, state.scalars,
+                             state.sig, state.wlo, state.whi, p, fr, sp, rtol, atol_vec,
+                             max_step, out_y, out_aux)
+    if status != STATUS_OK:
+        why = "step size underflow" if status == STATUS_STEP_UNDERFLOW else "non-finite state"
+        t_fail = state.t
+        raise RuntimeError(f"solver failed at t = {t_fail:.6g} s ({why}) after {filled} of "
+                           f"{n} samples; loosen solver.rtol/atol or check the parameters")
+    return out_y, out_aux
