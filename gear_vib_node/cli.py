@@ -53,7 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_param_options(sim)
 
     par = sub.add_parser("params", help="list every parameter: value, unit, range, meaning")
-    par.add_argument("--format", choices=("table", "yaml", "json"), default="table")
+    par.add_argument("--format", choices=("table", "yaml", "json", "markdown"),
+                     default="table", help="markdown is docs/PARAMETERS.md")
     _add_param_options(par)
     return parser
 
@@ -149,6 +150,8 @@ def cmd_params(args: argparse.Namespace) -> int:
     params = resolve_params(args)
     if args.format == "json":
         print(json.dumps(params.values, indent=2, sort_keys=True))
+    elif args.format == "markdown":
+        print(parameters_markdown(params), end="")
     elif args.format == "yaml":
         print(yaml.safe_dump(unflatten(params.values), sort_keys=True), end="")
     else:
@@ -158,6 +161,25 @@ def cmd_params(args: argparse.Namespace) -> int:
             print(f"{key:40s} {_show(value):>14s} {spec.unit:9s} {live} "
                   f"{spec.range_text():24s} {spec.description}")
     return 0
+
+
+def parameters_markdown(params: Params) -> str:
+    """The parameter reference (docs/PARAMETERS.md), generated from the schema."""
+    lines = [
+        "# Parameters",
+        "",
+        "Generated from the schema by `gear-vib params --format markdown`; a test keeps it",
+        "current. Live keys may change while the node streams; the others are read-only",
+        "there. Units are SI unless the key's suffix says otherwise.",
+        "",
+        "| key | type | default | unit | range | live | description |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for key, spec in SCHEMA.items():
+        live = "yes" if spec.live else ""
+        lines.append(f"| `{key}` | {spec.type} | {_show(params[key])} | {spec.unit} | "
+                     f"{spec.range_text()} | {live} | {spec.description} |")
+    return "\n".join(lines) + "\n"
 
 
 def _show(value) -> str:

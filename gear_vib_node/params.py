@@ -225,6 +225,9 @@ SCHEMA: dict[str, Param] = {
         # --- mesh --------------------------------------------------------------------
         _p("mesh.damping_ratio", "float", 0.025, "-",
            "Mesh damping ratio xi_m; c_m = 2*xi_m*sqrt(k_mean*J2/R2b^2).", lo=0.0, hi=2.0),
+        _p("mesh.stiffness_model", "str", "contact_lines", "-",
+           "contact_lines: time-varying, from the contact-line length; mean: its cycle mean "
+           "(a time-invariant mesh, for linear checks).", choices=("contact_lines", "mean")),
         _p("mesh.iso_cm", "float", 0.8, "-", "ISO 6336-1 theoretical-to-real factor C_M.",
            lo=0.1, hi=2.0),
         _p("mesh.iso_cr", "float", 1.0, "-", "ISO 6336-1 gear blank factor C_R (1 = solid).",

@@ -145,6 +145,7 @@ def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> tuple[
     p[I_TH1REF], p[I_TREF] = theta1_ref, t_ref
     p[I_FLUCTW] = 2 * math.pi * params["operating.speed_fluctuation_hz"]
     p[I_T2] = params["operating.pinion_torque"] * geo.z2 / geo.z1
+    p[I_MEANK] = 1.0 if params["mesh.stiffness_model"] == "mean" else 0.0
     fr = np.vstack(fractal_waves(params["surface.fractal_dimension"],
                                  params["surface.fractal_gamma"], params["surface.fractal_ns"],
                                  params["surface.fractal_n_low"],
@@ -267,7 +268,7 @@ def evaluate(t, y, p, fr, sp, sig, wlo, whi, dydt, aux):
     phase = th1 * p[I_Z1] / (2.0 * np.pi)
     n, ell = contact_lines(phase, z_act, width, p[I_PBT], p[I_TAN_BB], p[I_COS_BB],
                            sig, wlo, whi)
-    if p[I_MEANK] > 0.5:  # static equilibrium: the cycle-mean stiffness
+    if p[I_MEANK] > 0.5:  # the cycle-mean stiffness (static equilibrium, linear checks)
         ell = z_act * width / (p[I_PBT] * p[I_COS_BB])
     k_m = p[I_KU] * ell
 

@@ -1,0 +1,24 @@
+"""Shared helpers: short runs of the simulation with parameter overrides."""
+
+from __future__ import annotations
+
+import pytest
+
+from gear_vib_node.params import Params
+from gear_vib_node.simulation import Chunk, Simulation
+
+
+def run(overrides: dict | None = None, duration: float = 0.1, transient: float = 0.0,
+        preset: str | None = None) -> tuple[Simulation, Chunk]:
+    """Simulate ``duration`` s of output after ``transient`` s; returns (sim, chunk)."""
+    sim = Simulation(Params.resolve(preset, overrides=overrides or {}))
+    if transient:
+        sim.skip(transient)
+    return sim, sim.run_for(duration)
+
+
+@pytest.fixture(scope="session")
+def default_run() -> tuple[Simulation, Chunk]:
+    """The default preset (present model, friction and fractal on, 1000 rpm), 0.2 s after
+    a 0.1 s transient."""
+    return run(duration=0.2, transient=0.1)

@@ -1,0 +1,32 @@
+"""The docs generated from code must match the code."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from gear_vib_node.cli import parameters_markdown
+from gear_vib_node.model.equations import OUTPUTS
+from gear_vib_node.params import Params
+from gear_vib_node.signals import CHANNELS, label, parse_label
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_parameters_md_is_current():
+    text = (ROOT / "docs" / "PARAMETERS.md").read_text()
+    assert text == parameters_markdown(Params.resolve()), (
+        "docs/PARAMETERS.md is stale: run `gear-vib params --format markdown > "
+        "docs/PARAMETERS.md`")
+
+
+def test_channel_vocabulary_matches_model_outputs():
+    assert list(CHANNELS)[0] == "t"
+    assert tuple(CHANNELS)[1:] == OUTPUTS
+    names = ["t", "dte_loa", "acc_theta2"]
+    assert label(names) == "t[s],dte_loa[m],acc_theta2[rad/s^2]"
+    assert [n for n, _ in parse_label(label(names))] == names
+
+
+def test_readme_opens_with_the_two_commands():
+    head = (ROOT / "README.md").read_text().split("## ")[0]
+    assert "make run" in head and "make test" in head

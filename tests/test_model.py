@@ -1,0 +1,279 @@
+"""Physics of the model: gradients, static balance, linear modes, stiffness, fractal,
+friction, and the present vs traditional comparison."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import run
+from scipy.signal import find_peaks
+
+from gear_vib_node.model.backlash import fractal_waves
+from gear_vib_node.model.equations import (
+    I_KXY,
+    I_KZ,
+    I_M1,
+    I_M2,
+    I_MU2,
+    geometry_of,
+    mesh_projection,
+)
+from gear_vib_node.model.friction import line_friction
+from gear_vib_node.model.geometry import centre_geometry
+from gear_vib_node.params import Params
+from gear_vib_node.solver import SolverState
+
+QUIET = {"model.friction": False, "model.fractal": False}
+
+
+def _projection(s, q, geo, present=True):
+    """delta_L, delta_O and their analytic gradients (7-vectors) at coordinates q."""
+    dx, dy, dz, u2 = q[0] - q[3], q[1] - q[4], q[2] - q[5], q[6]
+    cx0, cy0 = geo.d0 * math.cos(geo.beta0), geo.d0 * math.sin(geo.beta0)
+    d, ca, sa, cb, sb = centre_geometry(dx, dy, cx0, cy0, geo.r1b + geo.r2b)
+    cosb, sinb = math.cos(geo.beta), math.sin(geo.beta)
+    dL, dO, gLx, gLy, gOx, gOy, _, _ = mesh_projection(
+        s, dx, dy, dz, u2, d, ca, sa, cb, sb, cosb, sinb, present)
+    gL = np.array([gLx, gLy, -sinb, -gLx, -gLy, sinb, -cosb])
+    gO = np.array([gOx, gOy, sinb, -gOx, -gOy, -sinb, 0.0])
+    return dL, dO, gL, gO
+
+
+@pytest.mark.parametrize("flank", [1.0, -1.0])
+@pytest.mark.parametrize("beta0_deg", [0.0, 35.0])
+def test_gradients_match_finite_differences(flank, beta0_deg):
+    geo = geometry_of(Params.resolve(overrides={"gear.centre_line_angle_deg": beta0_deg}))
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q = rng.normal(scale=3e-4, size=7)
+        _, _, gL, gO = _projection(flank, q, geo)
+        h = 1e-8
+        for i in range(7):
+            e = np.zeros(7)
+            e[i] = h
+            lp, op, _, _ = _projection(flank, q + e, geo)
+            lm, om, _, _ = _projection(flank, q - e, geo)
+            assert (lp - lm) / (2 * h) == pytest.approx(gL[i], rel=1e-6, abs=1e-9)
+            assert (op - om) / (2 * h) == pytest.approx(gO[i], rel=1e-6, abs=1e-9)
+
+
+def test_radial_mesh_force_pushes_centres_apart():
+    """On both flanks the tooth force on the pinion points away from the gear centre."""
+    geo = geometry_of(Params.resolve())
+    for flank, force in [(1.0, 1000.0), (-1.0, -1000.0)]:
+        _, _, gL, _ = _projection(flank, np.zeros(7), geo)
+        force_on_pinion_x = -force * gL[0]  # Q = -F grad(delta_L); x runs gear -> pinion
+        assert force_on_pinion_x > 0.0
+
+
+def test_rate_channel_is_derivative_of_dte():
+    """The rate comes from grad(delta_L) . q' ; it must be the time derivative of delta_L.
+    Sampled finely and solved tightly, so that the central difference itself is accurate."""
+    _, c = run({"output.sample_rate_hz": 4e5, "solver.rtol": 1e-10, "solver.atol": 1e-14},
+               duration=0.01, transient=0.02)
+    dte, rate, t = c.channel("dte_loa"), c.channel("dte_loa_rate"), c.t
+    fd = np.gradient(dte, t)
+    inner = slice(5, -5)
+    err = np.sqrt(np.mean((fd[inner] - rate[inner]) ** 2)) / np.std(rate)
+    assert err < 1e-3
+
+
+def test_static_balance_at_low_speed():
+    params = Params.resolve(overrides={**QUIET, "operating.speed_rpm": 30.0})
+    geo = geometry_of(params)
+    sim, c = run({**QUIET, "operating.speed_rpm": 30.0}, duration=4 * 60 / (30 * 23) * 1,
+                 transient=0.3)
+    t2 = params["operating.pinion_torque"] * geo.z2 / geo.z1
+    f_expected = t2 / (geo.r2b * math.cos(geo.beta))
+    fm, k = c.channel("mesh_force"), c.channel("mesh_stiffness")
+    assert fm.mean() == pytest.approx(f_expected, rel=2e-3)
+    # quasi-static: DTE = backlash + F/k sample by sample, hence also in the mean
+    deflection = c.channel("dte_loa") - c.channel("backlash")
+    assert deflection.mean() == pytest.approx(np.mean(fm / k), rel=2e-3)
+    # the centres separate under load, so the working pressure angle and backlash grow
+    d = c.channel("centre_distance")
+    assert d.min() > geo.d0
+    assert 0.1e-3 < d.mean() - geo.d0 < 0.4e-3  # MODEL.md: roughly 0.2 mm for Table 2
+    assert c.channel("pressure_angle").min() > geo.alpha_t
+    b0 = 0.5 * params["gear.backlash_um"] * 1e-6
+    assert c.channel("backlash").min() > b0
+
+
+def test_linear_free_response_matches_eigenfrequencies():
+    """Contact kept, constant stiffness, no friction or damping: the free response's
+    spectral peaks sit at the eigenfrequencies of the linearised M, K."""
+    fs = 20000.0
+    over = {**QUIET, "model.kind": "traditional", "mesh.stiffness_model": "mean",
+            "supports.damping_ratio": 0.0, "mesh.damping_ratio": 0.0,
+            "output.sample_rate_hz": fs}
+    params = Params.resolve(overrides=over)
+    sim, _ = run(over, duration=0.0)
+    p, geo = sim.p, geometry_of(params)
+    psi, cb, sb = geo.alpha_t, math.cos(geo.beta), math.sin(geo.beta)
+    # the line-of-action projection of a traditional (fixed-geometry) mesh, written afresh
+    g = np.array([-math.sin(psi) * cb, -math.cos(psi) * cb, -sb,
+                  math.sin(psi) * cb, math.cos(psi) * cb, sb, -cb])
+    km = _iso_mean_stiffness(params)
+    mass = np.diag([p[I_M1]] * 3 + [p[I_M2]] * 3 + [p[I_MU2]])
+    kxy, kz = p[I_KXY], p[I_KZ]
+    stiff = np.diag([kxy, kxy, kz, kxy, kxy, kz, 0.0]) + km * np.outer(g, g)
+    freqs = np.sort(np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(mass, stiff))))) / (
+        2 * math.pi)
+
+    rng = np.random.default_rng(3)
+    y0 = sim.state.y.copy()
+    y0[7:] += rng.normal(scale=1e-4, size=7)
+    sim.state = SolverState.start(0.0, y0, 1e-6)
+    c = sim.run_for(2.0)
+    assert np.min(c.channel("dte_loa") - c.channel("backlash")) > 0  # contact maintained
+    x = (c.states[:, :7] - c.states[:, :7].mean(axis=0)) @ rng.normal(size=7)
+    spec = np.abs(np.fft.rfft(x * np.hanning(x.size), 8 * x.size))
+    f = np.fft.rfftfreq(8 * x.size, 1 / fs)
+    peaks, _ = find_peaks(spec, height=spec.max() * 1e-4)
+    for fi in freqs:
+        near = peaks[np.abs(f[peaks] - fi) < 0.01 * fi]
+        assert near.size, f"no spectral peak near the mode at {fi:.1f} Hz"
+        best = near[np.argmax(spec[near])]
+        assert f[best] == pytest.approx(fi, rel=2e-3)
+
+
+def _iso_mean_stiffness(params: Params) -> float:
+    """ISO 6336-1 Method B c_gamma_alpha * b, computed here from the standard's text."""
+    z1, z2 = params["gear.teeth_pinion"], params["gear.teeth_gear"]
+    beta = math.radians(params["gear.helix_angle_deg"])
+    an = math.radians(params["gear.pressure_angle_deg"])
+    mn, b = params["gear.module_mm"], params["gear.face_width_mm"]
+    at = math.atan(math.tan(an) / math.cos(beta))
+    bb = math.atan(math.tan(beta) * math.cos(at))
+    zn1, zn2 = z1 / (math.cos(bb) ** 2 * math.cos(beta)), z2 / (math.cos(bb) ** 2 * math.cos(beta))
+    q = 0.04723 + 0.15551 / zn1 + 0.25791 / zn2
+    c_prime = (1 / q) * 0.8 * 1.0 * 0.975 * math.cos(beta)
+    # transverse contact ratio from the tip and base circles (mm)
+    r1, r2 = mn * z1 / (2 * math.cos(beta)), mn * z2 / (2 * math.cos(beta))
+    r1b, r2b = r1 * math.cos(at), r2 * math.cos(at)
+    ga = (math.sqrt((r1 + mn) ** 2 - r1b**2) + math.sqrt((r2 + mn) ** 2 - r2b**2)
+          - (r1 + r2) * math.sin(at))
+    eps_a = ga / (math.pi * mn * math.cos(at) / math.cos(beta))
+    c_ga = c_prime * (0.75 * eps_a + 0.25) * (0.9 if eps_a < 1.2 else 1.0)
+    return c_ga * b * 1e6  # N/(mm um) * mm -> N/um -> N/m
+
+
+@pytest.mark.parametrize("preset", ["mo2025_table2", "feng_table1"])
+def test_mean_mesh_stiffness_is_iso6336(preset):
+    params = Params.resolve(preset, overrides={**QUIET, "model.kind": "traditional"})
+    geo = geometry_of(params)
+    speed = params["operating.speed_rpm"]
+    mesh_period = 60.0 / (speed * geo.z1)
+    fs = params["output.sample_rate_hz"]
+    n = int(round(10 * mesh_period * fs))
+    _, c = run({**QUIET, "model.kind": "traditional"}, duration=n / fs, preset=preset)
+    # whole mesh cycles only: trim to the last sample of the tenth cycle
+    k = c.channel("mesh_stiffness")[: int(10 * mesh_period * fs)]
+    assert k.mean() == pytest.approx(_iso_mean_stiffness(params), rel=5e-3)
+    if preset == "mo2025_table2":
+        pairs = c.channel("contact_pairs")
+        assert pairs.min() >= 2 and pairs.max() <= 3
+        assert set(np.unique(pairs)) == {2.0, 3.0}
+
+
+def test_fractal_mean_deviation_is_ra():
+    ra = 0.4
+    geo = geometry_of(Params.resolve())
+    speed = 1000.0
+    fs = 51200.0
+    cycles = 20
+    duration = cycles * 60.0 / (speed * geo.z1)
+    _, c = run({"surface.ra_um": ra}, duration=duration)
+    bf = c.channel("fractal_backlash")[: int(cycles * 60.0 / (speed * geo.z1) * fs)]
+    assert np.mean(np.abs(bf)) == pytest.approx(ra * 1e-6, rel=0.01)
+
+
+@pytest.mark.parametrize("over", [{"surface.ra_um": 0.0}, {"model.fractal": False}])
+def test_fractal_off_is_zero(over):
+    _, c = run(over, duration=0.01)
+    assert np.all(c.channel("fractal_backlash") == 0.0)
+
+
+def test_fractal_waves_are_normalised_and_bounded():
+    counts, amps = fractal_waves(1.1, 1.5, 2.0, 0, 6)
+    assert counts.max() == 23 and np.all(np.diff(counts) > 0)
+    phi = (np.arange(200000) + 0.5) / 200000
+    s = np.sin(2 * np.pi * np.outer(phi, counts)) @ amps
+    assert np.mean(np.abs(s)) == pytest.approx(1.0, rel=1e-4)
+    # a larger fractal dimension shifts weight to the fine waves
+    _, amps19 = fractal_waves(1.9, 1.5, 2.0, 0, 6)
+    assert amps19[-1] / amps19[0] > amps[-1] / amps[0]
+
+
+def test_friction_in_physical_range_and_reverses(default_run):
+    _, c = default_run
+    mu = c.channel("mu")
+    assert mu.min() > 0.02 and mu.max() < 0.15
+    ff = c.channel("friction_force")
+    assert ff.min() < -5.0 and ff.max() > 5.0  # reverses within every run of mesh cycles
+
+
+def test_friction_reverses_across_the_pitch_point():
+    """One contact line, wholly before and then wholly after the zero-sliding point."""
+    om1, om2, dist = 100.0, 50.0, 0.03
+    rho_pitch = om2 * dist / (om1 + om2)
+    sig, lo, hi = np.zeros(1), np.zeros(1), np.array([0.01])
+    args = (0.0, 0.0, 1.0, dist, om1, om2, 0.0, 4.0, 3e4, 0.014, 0.02, 0.005, 0.0, 0.2)
+    sig[0] = rho_pitch - 0.004  # rho1 from rho_pitch - 4 mm, zero helix extent
+    before = line_friction(1, sig, lo, hi, *args)
+    sig[0] = rho_pitch + 0.004
+    after = line_friction(1, sig, lo, hi, *args)
+    assert before[0] < 0.0 < after[0]
+    assert before[1] < 0.0 < after[1]  # and so does the friction moment on the pinion
+
+
+def test_chunked_run_equals_single_run():
+    over = {"output.chunk_s": 0.01}
+    _, whole = run(over, duration=0.5)
+    from gear_vib_node.simulation import Simulation
+
+    sim = Simulation(Params.resolve(overrides=over))
+    parts = [sim.run_for(0.01) for _ in range(50)]
+    chunked = np.concatenate([p.channel("dte_loa") for p in parts])
+    t = np.concatenate([p.t for p in parts])
+    assert np.array_equal(t, whole.t)
+    rel = np.max(np.abs(chunked - whole.channel("dte_loa"))) / np.max(np.abs(whole.channel(
+        "dte_loa")))
+    assert rel < 1e-9
+
+
+# the accuracy stated in README and bench: relative RMS error of dte_loa at the defaults
+STATED_ACCURACY = 5e-5
+
+
+def test_tolerance_convergence():
+    base = Params.resolve()
+    _, c0 = run(duration=0.1, transient=0.05)
+    _, c1 = run({"solver.rtol": base["solver.rtol"] / 10, "solver.atol": base["solver.atol"] / 10},
+                duration=0.1, transient=0.05)
+    a, b = c0.channel("dte_loa"), c1.channel("dte_loa")
+    rel = np.sqrt(np.mean((a - b) ** 2)) / np.sqrt(np.mean(b**2))
+    assert rel < STATED_ACCURACY
+
+
+def _dte_stats(over):
+    _, c = run({**over, "operating.speed_rpm": 800.0}, duration=0.1, transient=0.1)
+    return c.channel("dte_loa")
+
+
+def test_present_and_traditional_agree_when_supports_are_rigid():
+    rigid = {"supports.bearing_stiffness": 1e10, "supports.shaft_stiffness_xy": 1e10,
+             "supports.axial_stiffness": 1e10}
+    present = _dte_stats({**rigid, "model.kind": "present"})
+    trad = _dte_stats({**rigid, "model.kind": "traditional"})
+    assert np.mean(present) == pytest.approx(np.mean(trad), rel=2e-3)
+    assert np.std(present) == pytest.approx(np.std(trad), rel=0.05)
+
+
+def test_present_and_traditional_differ_on_flexible_supports():
+    soft = {"supports.shaft_stiffness_xy": 1e6}
+    present = _dte_stats({**soft, "model.kind": "present"})
+    trad = _dte_stats({**soft, "model.kind": "traditional"})
+    assert abs(np.mean(present) - np.mean(trad)) / np.mean(trad) > 0.2
