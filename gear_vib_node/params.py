@@ -139,7 +139,10 @@ def _to_str(v: Any) -> str:
 
 def _to_float_list(v: Any) -> list[float]:
     if isinstance(v, str):
-        v = yaml.safe_load(v) if v.strip() else []
+        try:
+            v = yaml.safe_load(v) if v.strip() else []
+        except yaml.YAMLError as exc:
+            raise ValueError(v) from exc
         if not isinstance(v, list):
             v = [v]
     if isinstance(v, (int, float)) and not isinstance(v, bool):
@@ -348,13 +351,28 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ParamError(f"parameter file {path}: malformed YAML: {exc}") from exc
+        raise ParamError(f"parameter file {path}: malformed YAML: {_yaml_problem(exc)}"
+                         ) from exc
     if doc is None:
         return {}
     if not isinstance(doc, Mapping):
         raise ParamError(f"parameter file {path}: expected a mapping at top level, "
                          f"got {type(doc).__name__}")
-    return flatten(_strip_ros_wrapper(doc))
+    body = _strip_ros_wrapper(doc)
+    if body is None:
+        return {}
+    if not isinstance(body, Mapping):
+        raise ParamError(f"parameter file {path}: ros__parameters must be a mapping, "
+                         f"got {type(body).__name__}")
+    return flatten(body)
+
+
+def _yaml_problem(exc: yaml.YAMLError) -> str:
+    """PyYAML's error on one line: what and where (line:column, 1-based)."""
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    mark = getattr(exc, "problem_mark", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+    return f"{problem}{where}"
 
 
 def _strip_ros_wrapper(doc: Mapping[str, Any]) -> Mapping[str, Any]:
