@@ -67,7 +67,9 @@ class Chunk:
 
 @dataclass
 class SteadyReport:
-    """Outcome of the steady-state search."""
+    """Outcome of the steady-state search: whether it converged, after how many mesh
+    cycles, the last cycle-to-cycle difference (m), and the time (s) the solver reached
+    (whole batches of cycles are run; output resumes after ``t_end``)."""
 
     converged: bool
     cycles: int

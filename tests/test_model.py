@@ -277,3 +277,37 @@ def test_present_and_traditional_differ_on_flexible_supports():
     present = _dte_stats({**soft, "model.kind": "present"})
     trad = _dte_stats({**soft, "model.kind": "traditional"})
     assert abs(np.mean(present) - np.mean(trad)) / np.mean(trad) > 0.2
+
+
+def test_steady_state_criterion_is_met_and_holds():
+    sim, _ = run({"model.fractal": False}, duration=0.0)
+    report = sim.settle(tol_m=1e-8, max_s=2.0)
+    assert report.converged and report.last_difference_m < 1e-8
+    assert report.t_end < 2.0
+    again = sim.settle(tol_m=1e-8, max_s=0.1)  # already steady: a few cycles suffice
+    assert again.converged and again.cycles <= 3
+    assert sim.t_next > again.t_end  # output resumes after the settled cycles
+
+
+def test_steady_state_gives_up_and_says_so():
+    sim, _ = run(duration=0.0)
+    report = sim.settle(tol_m=1e-15, max_s=0.02)
+    assert not report.converged and report.last_difference_m > 1e-15
+
+
+def test_prescribed_speed_fluctuation_is_consistent():
+    from gear_vib_node.model.equations import pinion_motion
+
+    over = {"operating.speed_fluctuation_hz": 15.0,
+            "operating.speed_fluctuation_amplitudes": [0.1, 0.03],
+            "operating.speed_fluctuation_phases": [0.3]}
+    sim, c = run(over, duration=0.2)
+    t = np.linspace(0.0, 0.2, 4001)
+    th, om, al = np.array([pinion_motion(ti, sim.p, sim.sp) for ti in t]).T
+    assert np.allclose(np.gradient(th, t)[2:-2], om[2:-2], rtol=1e-4)
+    assert np.allclose(np.gradient(om, t)[2:-2], al[2:-2], rtol=1e-3, atol=1e-2 * al.std())
+    omega1 = 2 * math.pi * 1000 / 60
+    assert om.max() == pytest.approx(omega1 * 1.13, rel=0.02)
+    # the drive has to accelerate the gear too: the drive torque follows the speed ripple
+    td = c.channel("drive_torque")
+    assert td.std() > run(duration=0.2)[1].channel("drive_torque").std()
