@@ -5,21 +5,23 @@ BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 # DDS discovery multicasts on every interface: anything that may start a ROS context runs in a
 # loopback-only network namespace, with discovery limited to localhost as well.
-NETNS   := unshare -n sh -c
-export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+NETNS   := unshare -n env ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST sh -c
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 .PHONY: run test test-inner lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[test]"
+	$(BIN)/pip install --quiet -e ".[test,ros]"
 	touch $(STAMP)
 
 install: $(STAMP)
 
+# The node, on the default preset, until Ctrl-C. Discovery stays on this host unless you
+# say otherwise: make run ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
 run: $(STAMP)
-	$(BIN)/gear-vib simulate --duration 1.0 --transient 0.2 --out out/default.npz
+	$(BIN)/gear-vib run
 
 test: $(STAMP)
 	$(NETNS) 'ip link set lo up && exec $(MAKE) --no-print-directory test-inner'
@@ -33,6 +35,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_solver.py
+	$(NETNS) 'ip link set lo up && exec $(BIN)/python bench/bench_node.py'
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -1,5 +1,12 @@
-"""``python -m gear_vib_node``: the command line (see ``gear-vib --help``)."""
+"""``python -m gear_vib_node [--preset P] [--set k=v] [--ros-args ...]``: start the node.
 
-from gear_vib_node.cli import main
+The same as ``gear-vib run``. A first argument naming another command
+(``python -m gear_vib_node simulate ...``) runs that command instead.
+"""
 
-raise SystemExit(main())
+import sys
+
+from gear_vib_node.cli import COMMANDS, main
+
+args = sys.argv[1:]
+raise SystemExit(main(args if args[:1] and args[0] in COMMANDS else ["run", *args]))

@@ -17,6 +17,7 @@ from gear_vib_node.params import SCHEMA, ParamError, Params, parse_assignment
 from gear_vib_node.presets import DEFAULT_PRESET, PRESETS
 
 EXIT_USAGE = 2
+COMMANDS = ("simulate", "run", "topics", "echo", "params")
 
 
 def _add_param_options(parser: argparse.ArgumentParser) -> None:
@@ -52,6 +53,27 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--quiet", action="store_true", help="no progress or summary")
     _add_param_options(sim)
 
+    node = sub.add_parser("run", help="start the ROS 2 node (arguments after --ros-args go "
+                          "to ROS: -r __ns:=/gear, -p key:=value, --params-file F)")
+    _add_param_options(node)
+
+    top = sub.add_parser("topics", help="list what the node publishes: types and QoS")
+    top.add_argument("--wait", type=float, default=2.0, metavar="S",
+                     help="discovery time (default 2 s)")
+    top.add_argument("--all", action="store_true", help="include /rosout and friends")
+    top.add_argument("--doc", action="store_true",
+                     help="print msgs_doc/README.md generated from msgs_doc/topics.yaml")
+
+    echo = sub.add_parser("echo", help="subscribe to a topic and print a compact live view")
+    echo.add_argument("topic", help="topic name, e.g. dte, /gear/acceleration, /diagnostics")
+    echo.add_argument("--interval", type=float, default=1.0, metavar="S",
+                      help="print every S seconds (default 1)")
+    echo.add_argument("--count", type=int, default=0, help="stop after N messages")
+    echo.add_argument("--duration", type=float, default=0.0, metavar="S",
+                      help="stop after S seconds")
+    echo.add_argument("--wait", type=float, default=5.0, metavar="S",
+                      help="discovery time before subscribing (default 5 s)")
+
     par = sub.add_parser("params", help="list every parameter: value, unit, range, meaning")
     par.add_argument("--format", choices=("table", "yaml", "json", "markdown"),
                      default="table", help="markdown is docs/PARAMETERS.md")
@@ -61,12 +83,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args: list[str] = []
+    if argv[:1] == ["run"]:
+        from gear_vib_node.node import split_ros_args
+
+        argv, ros_args = split_ros_args(argv)
     args = build_parser().parse_args(argv)
     try:
         if args.command == "simulate":
             return cmd_simulate(args)
         if args.command == "params":
             return cmd_params(args)
+        if args.command == "run":
+            return cmd_run(args, ros_args)
+        if args.command == "topics":
+            return cmd_topics(args)
+        if args.command == "echo":
+            from gear_vib_node.rostools import cmd_echo
+
+            return cmd_echo(args.topic, args.interval, args.count, args.duration, args.wait)
     except ParamError as exc:
         print(f"gear-vib: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -137,6 +173,27 @@ def _print_summary(summary, out: Path) -> None:
         print(f"steady state {state} after {s.steady.cycles} mesh cycles "
               f"(last difference {s.steady.last_difference_m:.3g} m)")
     print(s.stats.table())
+
+
+def cmd_run(args: argparse.Namespace, ros_args: list[str]) -> int:
+    """``gear-vib run``: the node, until SIGINT/SIGTERM."""
+    from gear_vib_node.node import run
+
+    overrides = dict(parse_assignment(a) for a in args.set)
+    Params.resolve(args.preset, args.params_file, overrides)  # fail fast, before ROS starts
+    return run(overrides, ros_args, args.preset, args.params_file)
+
+
+def cmd_topics(args: argparse.Namespace) -> int:
+    """``gear-vib topics``: the live graph, or with --doc the generated msgs_doc page."""
+    if args.doc:
+        from gear_vib_node.msgs_doc import render_readme
+
+        print(render_readme(), end="")
+        return 0
+    from gear_vib_node.rostools import cmd_topics as topics
+
+    return topics(args.wait, args.all)
 
 
 def cmd_params(args: argparse.Namespace) -> int:

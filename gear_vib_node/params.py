@@ -163,6 +163,29 @@ def _p(key: str, type_: str, default: Any, unit: str, description: str, **kw: An
     return Param(key, type_, default, unit, description, **kw)
 
 
+# Streams are sensor data: the newest sample matters, a slow subscriber must not stall the
+# node, so best effort. Spectra and diagnostics are few and each one matters: reliable.
+QOS_DEFAULTS = {
+    "dte": ("best_effort", 10),
+    "mesh_force": ("best_effort", 10),
+    "friction_force": ("best_effort", 10),
+    "acceleration": ("best_effort", 10),
+    "spectrum": ("reliable", 5),
+    "diagnostics": ("reliable", 10),
+}
+
+
+def _qos_params() -> list[Param]:
+    out = []
+    for topic, (reliability, depth) in QOS_DEFAULTS.items():
+        out.append(_p(f"qos.{topic}.reliability", "str", reliability, "-",
+                      f"QoS reliability of the {topic} topic.",
+                      choices=("reliable", "best_effort")))
+        out.append(_p(f"qos.{topic}.depth", "int", depth, "messages",
+                      f"QoS history depth (keep last) of the {topic} topic.", lo=1, hi=10000))
+    return out
+
+
 # Defaults are the paper's Table 2 pair (preset mo2025_table2); presets.py documents every
 # value the paper leaves out.
 SCHEMA: dict[str, Param] = {
@@ -301,6 +324,19 @@ SCHEMA: dict[str, Param] = {
         _p("realtime.factor", "float", 1.0, "-",
            "Pacing of the node: 1 = wall-clock, k = k times faster, 0 = as fast as possible.",
            lo=0.0, hi=1e6, live=True),
+        # --- node -----------------------------------------------------------------------
+        _p("node.queue_chunks", "int", 2, "-",
+           "Chunks the node computes ahead of their publication time.", lo=1, hi=64),
+        _p("node.publish_clock", "bool", False, "-",
+           "Publish /clock with the simulation time of each chunk."),
+        _p("node.status_period_s", "float", 5.0, "s",
+           "Period of the node's status line on stderr (0 = none).", lo=0.0, hi=3600.0),
+        _p("diagnostics.period_s", "float", 1.0, "s", "Period of /diagnostics.",
+           lo=0.0, hi=3600.0, lo_open=True),
+        _p("spectrum.length", "int", 8192, "samples",
+           "Samples per spectrum window (resolution fs/length; 6.25 Hz at the defaults).",
+           lo=64, hi=1 << 22),
+        *_qos_params(),
     ]
 }
 

@@ -163,6 +163,15 @@ class Simulation:
         """Continue the output grid at the first sample after t_end."""
         self.next_index = max(self.next_index, int(math.floor(t_end * self.fs)) + 1)
 
+    def restart(self) -> None:
+        """Start again from the static equilibrium at the current time, keeping the output
+        grid and the pinion's angle: the recovery after a solver failure."""
+        t_now = self.t_next
+        theta1, _, _ = pinion_motion(t_now, self.p, self.sp)
+        self.p, self.fr, self.sp = pack(self.params, theta1_ref=theta1, t_ref=t_now)
+        y0 = static_equilibrium(self.p, self.fr, self.sp)
+        self.state = SolverState.start(t_now, y0, h0=min(1e-6, self.max_step))
+
     # ---- live changes ----------------------------------------------------------------
     def update(self, params: Params) -> None:
         """Apply new parameters from the end of the solver's current step, keeping the state

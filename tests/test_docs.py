@@ -30,3 +30,29 @@ def test_channel_vocabulary_matches_model_outputs():
 def test_readme_opens_with_the_two_commands():
     head = (ROOT / "README.md").read_text().split("## ")[0]
     assert "make run" in head and "make test" in head
+
+
+def test_msgs_doc_readme_is_current():
+    from gear_vib_node.msgs_doc import render_readme
+
+    text = (ROOT / "msgs_doc" / "README.md").read_text()
+    assert text == render_readme(), (
+        "msgs_doc/README.md is stale: run `gear-vib topics --doc > msgs_doc/README.md`")
+
+
+def test_msgs_doc_qos_defaults_are_the_schema_keys():
+    from gear_vib_node.layouts import load_topics
+    from gear_vib_node.params import QOS_DEFAULTS, SCHEMA
+
+    keys = {s.qos_key for s in load_topics().values() if s.kind != "clock"}
+    assert keys == set(QOS_DEFAULTS)
+    for key in keys:
+        assert f"qos.{key}.reliability" in SCHEMA and f"qos.{key}.depth" in SCHEMA
+
+
+def test_msgs_doc_channels_are_known():
+    from gear_vib_node.layouts import load_topics
+
+    for spec in load_topics().values():
+        for c in spec.channels:
+            assert c == "frequency" or c in CHANNELS, f"{spec.name}: unknown channel {c}"

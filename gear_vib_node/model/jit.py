@@ -4,7 +4,8 @@ error_model="numpy" lets a division by zero give inf/nan as in numpy instead of 
 exception: that removes a zero test from every division in the hot loop, and the solver
 checks for non-finite states itself. fastmath is limited to flags that keep NaN and inf
 semantics (the solver's finiteness checks must survive) and keep results deterministic
-for a given binary, so a chunked run still repeats a single run exactly.
+for a given binary, so a chunked run still repeats a single run exactly. nogil lets the
+node publish one chunk while the next one is being computed.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ def kernel(fn=None, *, inline: bool = False):
     """Decorator: compile ``fn`` with the project's policy (cached on disk)."""
 
     def wrap(f):
-        return nb.njit(cache=True, error_model="numpy", fastmath=FASTMATH,
+        return nb.njit(cache=True, nogil=True, error_model="numpy", fastmath=FASTMATH,
                        inline="always" if inline else "never")(f)
 
     return wrap(fn) if fn is not None else wrap

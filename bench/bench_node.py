@@ -1,0 +1,183 @@
+"""Node benchmark: publishing cost at factor 0, and pacing quality at factor 1.
+
+Run inside a loopback-only network namespace (``make bench`` does). Prints, in one run:
+- the bare solver's real-time factor (same chunking as the node, in this process);
+- the node's throughput at factor 0 (simulated s per wall s, from the time column a real
+  subscriber in this process receives) and its ratio to the bare solver;
+- at factor 1 over ``--paced-s`` seconds: publication jitter p50/p99 (the node's own
+  lateness against its deadlines, from /diagnostics), the lateness of message arrival at
+  the subscriber, the node's CPU use (from /proc), and overruns.
+
+Usage: python bench/bench_node.py [--fast-s 20] [--paced-s 60]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+FS = 51200.0
+
+
+def bare_solver_rtf(seconds: float, repeats: int = 3) -> float:
+    """Median real-time factor of Simulation.run_for in 0.05 s chunks, no ROS."""
+    from gear_vib_node.params import Params
+    from gear_vib_node.simulation import Simulation
+
+    factors = []
+    for _ in range(repeats):
+        sim = Simulation(Params.resolve())
+        sim.run_for(0.05)
+        t0 = time.perf_counter()
+        for _ in range(int(round(seconds / 0.05))):
+            sim.run_for(0.05)
+        factors.append(seconds / (time.perf_counter() - t0))
+    return statistics.median(factors)
+
+
+def cpu_seconds(pid: int) -> float:
+    """utime + stime of a process (s)."""
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def start_node(ns: str, *sets: str) -> subprocess.Popen:
+    cmd = [sys.executable, "-m", "gear_vib_node", "--set", "node.status_period_s=0"]
+    for s in sets:
+        cmd += ["--set", s]
+    return subprocess.Popen([*cmd, "--ros-args", "-r", f"__ns:={ns}"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+class Probe:
+    """A subscriber to dte and /diagnostics."""
+
+    def __init__(self, ns: str):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from std_msgs.msg import Float64MultiArray
+
+        self.rclpy = rclpy
+        self.node = rclpy.create_node("bench_probe")
+        self.arrivals: list[tuple[float, float]] = []  # (wall, t_end of chunk)
+        self.diag: dict[str, str] = {}
+        hw = f"{ns}/gear_vib_node"
+
+        def on_dte(msg):
+            self.arrivals.append((time.monotonic(), msg.data[-4] + 1.0 / FS))
+
+        def on_diag(msg):
+            for s in msg.status:
+                if s.hardware_id == hw:
+                    self.diag = {kv.key: kv.value for kv in s.values}
+
+        be = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.node.create_subscription(Float64MultiArray, f"{ns}/dte", on_dte, be)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag,
+                                      QoSProfile(depth=10))
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.rclpy.spin_once(self.node, timeout_sec=0.02)
+
+    def wait_first(self, timeout: float = 60.0) -> None:
+        end = time.monotonic() + timeout
+        while not self.arrivals and time.monotonic() < end:
+            self.rclpy.spin_once(self.node, timeout_sec=0.05)
+        if not self.arrivals:
+            raise RuntimeError("no dte message from the node")
+
+
+def node_rtf_factor0(seconds: float) -> float:
+    ns = "/bench_fast"
+    proc = start_node(ns, "realtime.factor=0")
+    probe = Probe(ns)
+    try:
+        probe.wait_first()
+        probe.spin_for(2.0)  # past start-up
+        n0 = len(probe.arrivals)
+        probe.spin_for(seconds)
+        seg = probe.arrivals[n0:]
+        return (seg[-1][1] - seg[0][1]) / (seg[-1][0] - seg[0][0])
+    finally:
+        proc.terminate()
+        proc.wait(20)
+        probe.node.destroy_node()
+
+
+def node_paced(seconds: float) -> dict[str, float]:
+    ns = "/bench_paced"
+    proc = start_node(ns, "realtime.factor=1")
+    probe = Probe(ns)
+    try:
+        probe.wait_first()
+        cpu0, wall0 = cpu_seconds(proc.pid), time.monotonic()
+        n0 = len(probe.arrivals)
+        probe.spin_for(seconds)
+        cpu = (cpu_seconds(proc.pid) - cpu0) / (time.monotonic() - wall0)
+        seg = np.array(probe.arrivals[n0:])
+        # arrival lateness against the drift-free schedule fitted through the first chunk
+        late = (seg[:, 0] - seg[0, 0]) - (seg[:, 1] - seg[0, 1])
+        late -= late.min()
+        probe.spin_for(1.5)  # one more diagnostics period
+        d = probe.diag
+        return {
+            "jitter_p50_ms": float(d.get("publish_jitter_ms_p50", "nan")),
+            "jitter_p99_ms": float(d.get("publish_jitter_ms_p99", "nan")),
+            "overruns": int(d.get("overruns", "-1")),
+            "achieved": float(d.get("realtime_factor_achieved", "nan")),
+            "arrival_p50_ms": float(np.percentile(late, 50) * 1e3),
+            "arrival_p99_ms": float(np.percentile(late, 99) * 1e3),
+            "drift_ms": float((late[-20:].mean() - late[:20].mean()) * 1e3),
+            "cpu_percent": 100.0 * cpu,
+            "chunks": int(seg.shape[0]),
+        }
+    finally:
+        proc.terminate()
+        proc.wait(20)
+        probe.node.destroy_node()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--fast-s", type=float, default=20.0, help="wall s at factor 0")
+    ap.add_argument("--paced-s", type=float, default=60.0, help="wall s at factor 1")
+    args = ap.parse_args()
+    if {n for _, n in socket.if_nameindex()} - {"lo"}:
+        sys.exit("bench_node: run inside a loopback-only network namespace (make bench)")
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    import rclpy
+
+    rclpy.init()
+    try:
+        print("gear_vib_node node benchmark (defaults: present model, friction + fractal, "
+              "1000 rpm, 51.2 kHz, 0.05 s chunks)")
+        bare = bare_solver_rtf(10.0)
+        fast = node_rtf_factor0(args.fast_s)
+        print(f"bare solver real-time factor (median of 3 x 10 s): {bare:.1f}x")
+        print(f"node at factor 0, throughput seen by a subscriber: {fast:.1f}x "
+              f"= {100 * fast / bare:.0f} % of the bare solver")
+        paced = node_paced(args.paced_s)
+        print(f"node at factor 1 for {args.paced_s:g} s ({paced['chunks']} chunks): "
+              f"publish jitter p50 {paced['jitter_p50_ms']:.2f} ms, p99 "
+              f"{paced['jitter_p99_ms']:.2f} ms; arrival at subscriber p50 "
+              f"{paced['arrival_p50_ms']:.2f} ms, p99 {paced['arrival_p99_ms']:.2f} ms; "
+              f"drift over the run {paced['drift_ms']:+.2f} ms")
+        print(f"  CPU {paced['cpu_percent']:.0f} % of one core; overruns "
+              f"{paced['overruns']}; achieved factor {paced['achieved']:.3f}")
+    finally:
+        rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    main()

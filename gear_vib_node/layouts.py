@@ -1,0 +1,120 @@
+"""The topic contract (msgs_doc/topics.yaml) and the MultiArray layouts built from it.
+
+Pure Python and numpy: the node turns these rows into std_msgs messages, the tests and
+tools check received messages against the same specs.
+
+Layout of a sample stream: row-major ``[sample][channel]``; ``dim[0]`` label ``sample``
+(size = samples in the chunk, stride = size * channels), ``dim[1]`` label the
+comma-separated channel names with units, e.g. ``t[s],dte_loa[m]`` (size = channels,
+stride = channels); ``data_offset`` 0. Spectra use the same layout with ``frequency``
+rows: ``dim[0]`` label ``frequency``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from gear_vib_node.signals import CHANNELS
+
+MSGS_DOC = Path(__file__).resolve().parents[1] / "msgs_doc"
+TOPICS_FILE = MSGS_DOC / "topics.yaml"
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """One topic of the contract."""
+
+    name: str
+    type: str
+    kind: str  # samples | spectrum | diagnostics | clock
+    rate: str
+    description: str
+    channels: tuple[str, ...] = ()
+    keys: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def qos_key(self) -> str:
+        """The schema's qos.<key>.* prefix for this topic."""
+        return self.name.lstrip("/")
+
+    @property
+    def row_label(self) -> str:
+        """dim[0] label."""
+        return "frequency" if self.kind == "spectrum" else "sample"
+
+    def column_label(self) -> str:
+        """dim[1] label: channel names with units."""
+        return ",".join(f"{c}[{channel_unit(c)}]" for c in self.channels)
+
+
+def channel_unit(name: str) -> str:
+    """Unit of a channel name, ``frequency`` included."""
+    return "Hz" if name == "frequency" else CHANNELS[name].unit
+
+
+@cache
+def load_topics(path: Path = TOPICS_FILE) -> dict[str, TopicSpec]:
+    """Read the contract; topic name -> spec, in file order."""
+    if not path.exists():
+        raise FileNotFoundError(
+            f"{path}: the topic contract is missing (the node runs from a source checkout "
+            "installed with `pip install -e .`)")
+    doc: dict[str, Any] = yaml.safe_load(path.read_text())
+    specs = {}
+    for name, t in doc["topics"].items():
+        specs[name] = TopicSpec(
+            name=name, type=t["type"], kind=t["kind"], rate=t["rate"],
+            description=" ".join(str(t["description"]).split()),
+            channels=tuple(t.get("channels", ())),
+            keys=tuple((k, str(v)) for k, v in (t.get("keys") or {}).items()))
+    return specs
+
+
+def epoch_text(path: Path = TOPICS_FILE) -> str:
+    """The documented time epoch."""
+    return " ".join(str(yaml.safe_load(path.read_text())["epoch"]).split())
+
+
+def sample_topics() -> list[TopicSpec]:
+    """The per-chunk sample streams."""
+    return [s for s in load_topics().values() if s.kind == "samples"]
+
+
+def column_indices(spec: TopicSpec) -> np.ndarray:
+    """Columns of a chunk's full table (``t`` then the model outputs) for this stream."""
+    order = list(CHANNELS)
+    return np.array([order.index(c) for c in spec.channels], dtype=np.intp)
+
+
+@dataclass(frozen=True)
+class Dim:
+    """A MultiArrayDimension, free of ROS types."""
+
+    label: str
+    size: int
+    stride: int
+
+
+def layout_dims(spec: TopicSpec, rows: int) -> tuple[Dim, Dim]:
+    """The two dimensions of a row-major ``rows x channels`` array."""
+    cols = len(spec.channels)
+    return Dim(spec.row_label, rows, rows * cols), Dim(spec.column_label(), cols, cols)
+
+
+def check_layout(spec: TopicSpec, dims: list[Dim], data_len: int, data_offset: int) -> None:
+    """Raise AssertionError unless a received array has this topic's documented layout."""
+    assert data_offset == 0, f"{spec.name}: data_offset {data_offset} != 0"
+    assert len(dims) == 2, f"{spec.name}: {len(dims)} dims, expected 2"
+    rows, cols = dims
+    assert rows.label == spec.row_label, f"{spec.name}: dim[0] label {rows.label!r}"
+    assert cols.label == spec.column_label(), f"{spec.name}: dim[1] label {cols.label!r}"
+    assert cols.size == len(spec.channels) and cols.stride == cols.size
+    assert rows.stride == rows.size * cols.size
+    assert data_len == rows.size * cols.size, (
+        f"{spec.name}: {data_len} values for {rows.size} x {cols.size}")

@@ -1,0 +1,96 @@
+"""msgs_doc/README.md, generated from msgs_doc/topics.yaml, the schema and the channels.
+
+``gear-vib topics --doc > msgs_doc/README.md`` regenerates it; a test fails when it is
+stale, so the page and the contract the node reads cannot drift apart.
+"""
+
+from __future__ import annotations
+
+from gear_vib_node.layouts import channel_unit, epoch_text, layout_dims, load_topics
+from gear_vib_node.params import SCHEMA
+from gear_vib_node.signals import CHANNELS
+
+_CHUNK_ROWS = int(round(SCHEMA["output.chunk_s"].default * SCHEMA["output.sample_rate_hz"]
+                        .default))
+
+
+def _qos(key: str) -> str:
+    if key == "clock":
+        return "reliable, volatile, keep last 1 (fixed)"
+    rel = SCHEMA[f"qos.{key}.reliability"].default
+    depth = SCHEMA[f"qos.{key}.depth"].default
+    return (f"{rel}, volatile, keep last {depth} (parameters `qos.{key}.reliability`, "
+            f"`qos.{key}.depth`)")
+
+
+def _channel_rows(channels: tuple[str, ...]) -> list[str]:
+    rows = ["| column | channel | unit | meaning |", "|---|---|---|---|"]
+    for i, c in enumerate(channels):
+        meaning = ("bin frequency" if c == "frequency" else CHANNELS[c].description)
+        rows.append(f"| {i} | `{c}` | {channel_unit(c)} | {meaning} |")
+    return rows
+
+
+def _example(spec) -> list[str]:
+    rows = _CHUNK_ROWS if spec.kind == "samples" else SCHEMA["spectrum.length"].default // 2 + 1
+    d0, d1 = layout_dims(spec, rows)
+    first = ", ".join(f"{c}[0]" for c in spec.channels[:3])
+    return [
+        "```",
+        "layout:",
+        "  dim:",
+        f"    - {{label: {d0.label}, size: {d0.size}, stride: {d0.stride}}}",
+        f"    - {{label: \"{d1.label}\", size: {d1.size}, stride: {d1.stride}}}",
+        "  data_offset: 0",
+        f"data: [{first}, ...]   # {d0.size} rows x {d1.size} columns, row-major",
+        "```",
+    ]
+
+
+def render_readme() -> str:
+    """The whole page."""
+    topics = load_topics()
+    out = [
+        "# gear_vib_node topics",
+        "",
+        "Generated from `msgs_doc/topics.yaml` by `gear-vib topics --doc`; do not edit by",
+        "hand. The YAML file is the contract: the node builds its publishers and layouts from",
+        "it and the tests check live messages against it.",
+        "",
+        "Names without a leading `/` are relative: they live under the node's namespace",
+        "(`gear-vib run --ros-args -r __ns:=/gearbox1` gives `/gearbox1/dte`).",
+        "",
+        f"**Time epoch.** {epoch_text()}",
+        "",
+        "**Array layout** (every Float64MultiArray here): row-major `[row][column]`,",
+        "`dim[0]` labelled `sample` (or `frequency` for spectra) with size = rows and",
+        "stride = rows x columns, `dim[1]` labelled with the comma-separated channel names",
+        "and units, e.g. `t[s],dte_loa[m]`, size = stride = columns, `data_offset` 0. The",
+        "time column `t` stands in for the header MultiArray lacks. Decode in Python:",
+        "",
+        "```python",
+        "cols = [c.split('[')[0] for c in msg.layout.dim[1].label.split(',')]",
+        "table = np.asarray(msg.data).reshape(msg.layout.dim[0].size, len(cols))",
+        "dte = table[:, cols.index('dte_loa')]",
+        "```",
+        "",
+        "**QoS choices.** Sample streams are sensor data: the newest sample matters and a",
+        "slow subscriber must not stall the publisher, so they are best effort (a best",
+        "effort subscriber matches them; a reliable one does not). Spectra and diagnostics",
+        "are few, and each one matters: reliable. All are volatile (no late-joiner replay).",
+        "Messages are large (a default chunk of the acceleration stream is 2560 x 8",
+        "doubles, 160 kB), so over lossy links prefer reliable or smaller `output.chunk_s`.",
+        "",
+    ]
+    for name, spec in topics.items():
+        out += [f"## `{name}`", "", spec.description, "",
+                f"- type: `{spec.type}`",
+                f"- QoS: {_qos(spec.qos_key)}",
+                f"- rate: {spec.rate}", ""]
+        if spec.channels:
+            out += _channel_rows(spec.channels) + ["", "Example (defaults):", ""]
+            out += _example(spec) + [""]
+        if spec.keys:
+            out += ["| key | meaning |", "|---|---|"]
+            out += [f"| `{k}` | {v} |" for k, v in spec.keys] + [""]
+    return "\n".join(out)

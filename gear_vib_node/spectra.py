@@ -1,0 +1,61 @@
+"""Amplitude spectra over a sliding window of the latest samples.
+
+Scaling: single-sided amplitude. The window's mean is removed, a Hann window applied, and
+|X_k| scaled by 2 / sum(w) (by 1 / sum(w) at DC and Nyquist), so that a sinusoid of
+amplitude A at a bin frequency shows a peak of height A, in the channel's own unit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """(frequencies in Hz, amplitudes) of the columns of ``x`` (samples x channels)."""
+    n = x.shape[0]
+    w = np.hanning(n + 2)[1:-1]  # periodic-like Hann without the zero end points
+    xw = (x - x.mean(axis=0)) * w[:, None]
+    amp = np.abs(np.fft.rfft(xw, axis=0)) * (2.0 / w.sum())
+    amp[0] *= 0.5
+    if n % 2 == 0:
+        amp[-1] *= 0.5
+    return np.fft.rfftfreq(n, 1.0 / fs), amp
+
+
+class SpectrumBuffer:
+    """The last ``length`` samples of some channels, as a ring buffer."""
+
+    def __init__(self, length: int, n_channels: int, fs: float):
+        self.length = length
+        self.fs = fs
+        self._buf = np.zeros((length, n_channels))
+        self._filled = 0
+        self._head = 0  # next row to write
+
+    @property
+    def ready(self) -> bool:
+        """True once a whole window has been seen."""
+        return self._filled >= self.length
+
+    def push(self, rows: np.ndarray) -> None:
+        """Append samples (rows x channels), keeping only the newest ``length``."""
+        rows = rows[-self.length:]
+        n = rows.shape[0]
+        end = self._head + n
+        if end <= self.length:
+            self._buf[self._head:end] = rows
+        else:
+            split = self.length - self._head
+            self._buf[self._head:] = rows[:split]
+            self._buf[: n - split] = rows[split:]
+        self._head = end % self.length
+        self._filled = min(self.length, self._filled + n)
+
+    def window(self) -> np.ndarray:
+        """The buffered samples in time order."""
+        return np.roll(self._buf, -self._head, axis=0)
+
+    def spectrum(self) -> np.ndarray:
+        """Rows ``[frequency, amp_1, ..., amp_n]`` for the current window."""
+        f, amp = amplitude_spectrum(self.window(), self.fs)
+        return np.column_stack([f, amp])

@@ -1,0 +1,76 @@
+# The machine-readable contract for every topic gear_vib_node publishes.
+# The node builds its publishers and array layouts from this file, `gear-vib topics`
+# and `gear-vib echo` read it, and tests check live messages against it.
+# msgs_doc/README.md is generated from it (`gear-vib topics --doc`); a test keeps it current.
+# Channel units come from gear_vib_node/signals.py; QoS defaults are the schema's qos.* keys.
+version: 1
+epoch: >-
+  Sample times (the t column, /clock, MCAP log_time) are seconds of simulation time since
+  the start of the run (t = 0 at the static equilibrium); no wall-clock epoch is implied.
+topics:
+  dte:
+    type: std_msgs/msg/Float64MultiArray
+    kind: samples
+    rate: one message per chunk (output.chunk_s; 20 Hz at the default 0.05 s)
+    channels: [t, dte_loa, dte_oloa, dte_loa_rate]
+    description: Dynamic transmission error along and off the line of action.
+  mesh_force:
+    type: std_msgs/msg/Float64MultiArray
+    kind: samples
+    rate: one message per chunk
+    channels: [t, mesh_force, mesh_stiffness, backlash, contact_pairs, fractal_backlash,
+               centre_distance, pressure_angle]
+    description: Mesh force with the meshing state that sets it.
+  friction_force:
+    type: std_msgs/msg/Float64MultiArray
+    kind: samples
+    rate: one message per chunk
+    channels: [t, friction_force, mu, drive_torque]
+    description: Sliding friction, the friction coefficient and the drive torque.
+  acceleration:
+    type: std_msgs/msg/Float64MultiArray
+    kind: samples
+    rate: one message per chunk
+    channels: [t, acc_x1, acc_y1, acc_z1, acc_x2, acc_y2, acc_z2, acc_theta2]
+    description: >-
+      Accelerations of the six translations and the gear's rotation, from the equations of
+      motion (what an accelerometer on each bearing housing would see, gravity excluded).
+  spectrum:
+    type: std_msgs/msg/Float64MultiArray
+    kind: spectrum
+    rate: one message per chunk, once spectrum.length samples have been simulated
+    channels: [frequency, acc_x1, acc_y1, acc_z1, acc_x2, acc_y2, acc_z2, acc_theta2,
+               dte_loa]
+    description: >-
+      Single-sided amplitude spectra over the last spectrum.length samples: mean removed,
+      Hann window, scaled by 2/sum(window) (1/sum at DC and Nyquist), so a sinusoid of
+      amplitude A shows a peak of height A in the channel's own unit. Bin k is at
+      k*fs/spectrum.length Hz; rows run from 0 Hz to fs/2.
+  /diagnostics:
+    type: diagnostic_msgs/msg/DiagnosticArray
+    kind: diagnostics
+    rate: diagnostics.period_s (1 Hz by default)
+    description: >-
+      One DiagnosticStatus named "gear_vib_node: simulation" (hardware_id the node name):
+      level OK, WARN when chunks overran their deadline in the last period, ERROR when the
+      solver or the recorder failed.
+    keys:
+      sim_time_s: simulated time at the end of the last published chunk (s)
+      realtime_factor_target: realtime.factor (1 = wall clock, 0 = as fast as possible)
+      realtime_factor_achieved: simulated s per wall s over the last period
+      chunks_published: chunks published since start
+      compute_ms_mean: mean wall time to compute one chunk over the last period (ms)
+      compute_ms_max: largest wall time to compute one chunk over the last period (ms)
+      publish_lag_ms_max: largest lateness of a publication against its deadline (ms)
+      publish_jitter_ms_p50: median lateness of publication against the deadline, whole run (ms)
+      publish_jitter_ms_p99: 99th percentile of that lateness, whole run (ms)
+      overruns: chunks, since start, that were not ready by their deadline
+      solver_steps: accepted solver steps since start
+      solver_rejected: rejected solver steps since start
+      errors: errors since start (solver failures, rejected updates are not errors)
+      last_error: the last error's message, or empty
+  /clock:
+    type: rosgraph_msgs/msg/Clock
+    kind: clock
+    rate: one message per chunk, only when node.publish_clock is true
+    description: Simulation time at the end of each published chunk, on the epoch above.

@@ -1,0 +1,213 @@
+"""The ROS 2 node, run in its own process, observed by real subscribers in this one."""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import numpy as np
+import pytest
+from ros_support import Listener, NodeProcess, require_loopback_only, table
+
+from gear_vib_node.layouts import Dim, check_layout, load_topics
+
+FS = 51200.0
+NEW_RPM = 1370.0
+ACC = ("acc_x1", "acc_y1", "acc_z1", "acc_x2", "acc_y2", "acc_z2", "acc_theta2")
+
+
+@pytest.fixture(scope="module")
+def ros():
+    require_loopback_only()
+    import rclpy
+
+    rclpy.init()
+    yield rclpy
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def listener(ros):
+    lis = Listener()
+    yield lis
+    lis.close()
+
+
+def _types():
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Float64MultiArray
+
+    return {"std_msgs/msg/Float64MultiArray": Float64MultiArray,
+            "diagnostic_msgs/msg/DiagnosticArray": DiagnosticArray,
+            "rosgraph_msgs/msg/Clock": Clock}
+
+
+def _dims(msg) -> list[Dim]:
+    return [Dim(d.label, d.size, d.stride) for d in msg.layout.dim]
+
+
+def _mesh_harmonic(f_peak: float, rpm: float, z1: int = 23, bin_hz: float = FS / 8192):
+    """(harmonic order, distance in bins) of a frequency against the mesh frequency."""
+    f_mesh = z1 * rpm / 60.0
+    order = max(1, round(f_peak / f_mesh))
+    return order, abs(f_peak - order * f_mesh) / bin_hz
+
+
+def _dominant(msg, channel: str) -> float:
+    cols, data = table(msg)
+    amp = data[1:, cols.index(channel)]  # skip DC
+    return float(data[1 + int(np.argmax(amp)), 0])
+
+
+def test_every_topic_matches_msgs_doc(listener):
+    node = NodeProcess("realtime.factor=2", "node.publish_clock=true",
+                       "diagnostics.period_s=0.5")
+    try:
+        specs = load_topics()
+        types = _types()
+        for name, spec in specs.items():
+            listener.subscribe(types[spec.type], node.topic(name),
+                               reliable=spec.kind in ("spectrum", "diagnostics", "clock"))
+        for name, spec in specs.items():
+            msgs = listener.wait_for(node.topic(name), 2, timeout=40)
+            msg = msgs[-1]
+            if spec.kind in ("samples", "spectrum"):
+                check_layout(spec, _dims(msg), len(msg.data), msg.layout.data_offset)
+                cols, data = table(msg)
+                assert cols == list(spec.channels)
+                assert np.all(np.isfinite(data))
+            elif spec.kind == "diagnostics":
+                ours = [s for m in msgs for s in m.status if s.hardware_id == node.node_name]
+                assert ours, "no diagnostics from our node"
+                assert [kv.key for kv in ours[-1].values] == [k for k, _ in spec.keys]
+            elif spec.kind == "clock":
+                t = msg.clock.sec + msg.clock.nanosec * 1e-9
+                assert t > 0 and (t * FS) == pytest.approx(round(t * FS), abs=1e-3)
+        # the spectrum's frequency column is the documented bin grid
+        cols, spec_rows = table(listener.messages[node.topic("spectrum")][-1])
+        assert np.allclose(spec_rows[:, 0], np.arange(spec_rows.shape[0]) * FS / 8192)
+    finally:
+        assert node.stop() == 0
+
+
+def test_time_column_continuous_over_50_chunks_and_live_speed_change(listener):
+    """Reliable dte; >= 50 chunks with no gap, no repeat, exact 1/fs steps; then a live
+    speed change moves the spectral peak to the new mesh frequency, with no jump."""
+    from std_msgs.msg import Float64MultiArray
+
+    node = NodeProcess("realtime.factor=3", "qos.dte.reliability=reliable",
+                       "qos.dte.depth=100")
+    try:
+        listener.subscribe(Float64MultiArray, node.topic("dte"), reliable=True, depth=100)
+        listener.subscribe(Float64MultiArray, node.topic("spectrum"), reliable=True)
+        spectra = listener.wait_for(node.topic("spectrum"), 10, timeout=40)
+        before = {c: _dominant(spectra[-1], c) for c in ACC}
+        for c, f in before.items():
+            assert _mesh_harmonic(f, 1000.0)[1] <= 1.0, f"{c}: {f} Hz, not a 1000 rpm harmonic"
+
+        n_before = listener.count(node.topic("spectrum"))
+        res = listener.set_parameters(node.node_name, {"operating.speed_rpm": NEW_RPM})
+        assert res[0].successful, res[0].reason
+        # wait for spectra whose whole window lies after the change
+        window_chunks = int(np.ceil(8192 / 2560)) + 3
+        spectra = listener.wait_for(node.topic("spectrum"), n_before + window_chunks + 2,
+                                    timeout=40)
+        after = {c: _dominant(spectra[-1], c) for c in ACC}
+        for c, f in after.items():
+            assert _mesh_harmonic(f, NEW_RPM)[1] <= 1.0, f"{c}: {f} Hz, not a new harmonic"
+        # 1370/1000 is 137/100: the two harmonic series share no frequency below Nyquist,
+        # so a peak that is not an old harmonic has moved
+        moved = [c for c in ACC if _mesh_harmonic(after[c], 1000.0)[1] > 1.0]
+        assert len(moved) >= len(ACC) - 1, f"peaks did not move: {before} -> {after}"
+
+        dte = listener.wait_for(node.topic("dte"), 50, timeout=40)
+        t = np.concatenate([table(m)[1][:, 0] for m in dte])
+        k = np.round(t * FS).astype(np.int64)
+        assert len(dte) >= 50
+        assert np.array_equal(k, np.arange(k[0], k[0] + k.size)), "gap or repeat in t"
+        assert np.array_equal(t, k / FS), "t is not exactly k / fs"
+    finally:
+        assert node.stop() == 0
+
+
+def test_invalid_update_is_rejected_and_stream_goes_on(listener):
+    from std_msgs.msg import Float64MultiArray
+
+    node = NodeProcess("realtime.factor=3", "qos.dte.reliability=reliable",
+                       "qos.dte.depth=100")
+    try:
+        listener.subscribe(Float64MultiArray, node.topic("dte"), reliable=True, depth=100)
+        listener.wait_for(node.topic("dte"), 3, timeout=40)
+        res = listener.set_parameters(node.node_name, {"surface.ra_um": 1.2})
+        assert not res[0].successful
+        assert "surface.ra_um" in res[0].reason and "1.2" in res[0].reason
+        assert "1.1545" in res[0].reason  # the allowed range (rclpy's or the schema's words)
+        res = listener.set_parameters(node.node_name, {"surface.fractal_dimension": 2.5})
+        assert not res[0].successful and "surface.fractal_dimension" in res[0].reason
+        res = listener.set_parameters(node.node_name, {"gear.teeth_pinion": 30})
+        assert not res[0].successful and "read-only" in res[0].reason.lower()
+        n = listener.count(node.topic("dte"))
+        dte = listener.wait_for(node.topic("dte"), n + 20, timeout=40)
+        k = np.round(np.concatenate([table(m)[1][:, 0] for m in dte]) * FS).astype(np.int64)
+        assert np.array_equal(k, np.arange(k[0], k[0] + k.size))
+    finally:
+        assert node.stop() == 0
+
+
+def test_sigterm_exits_zero_quickly(listener):
+    from std_msgs.msg import Float64MultiArray
+
+    node = NodeProcess("realtime.factor=1")
+    listener.subscribe(Float64MultiArray, node.topic("dte"))
+    listener.wait_for(node.topic("dte"), 2, timeout=40)
+    t0 = time.monotonic()
+    assert node.stop(signal.SIGTERM) == 0
+    assert time.monotonic() - t0 < 5.0
+
+
+def test_sigint_exits_zero(listener):
+    from std_msgs.msg import Float64MultiArray
+
+    node = NodeProcess("realtime.factor=0")
+    listener.subscribe(Float64MultiArray, node.topic("dte"))
+    listener.wait_for(node.topic("dte"), 2, timeout=40)
+    assert node.stop(signal.SIGINT) == 0
+
+
+def test_bad_parameters_at_start_exit_2():
+    require_loopback_only()
+    node = NodeProcess("surface.ra_um=2")
+    rc = node.proc.wait(30)
+    out = node.output()
+    node.log.close()
+    assert rc == 2
+    assert "surface.ra_um" in out and "Traceback" not in out
+
+
+def test_topics_and_echo_tools(ros):
+    import subprocess
+    import sys
+
+    node = NodeProcess("realtime.factor=2")
+    try:
+        cli = [sys.executable, "-m", "gear_vib_node"]
+        out = subprocess.run([*cli, "echo", node.topic("dte"), "--count", "5", "--wait", "20"],
+                             capture_output=True, text=True, timeout=60)
+        assert out.returncode == 0, out.stderr
+        assert "dte_loa[m]" in out.stdout and "rms" in out.stdout and "msg/s" in out.stdout
+        top = subprocess.run([*cli, "topics", "--wait", "3"], capture_output=True, text=True,
+                             timeout=60)
+        assert top.returncode == 0, top.stderr
+        for name, spec in load_topics().items():
+            if spec.kind == "clock":
+                continue  # off by default
+            line = next(ln for ln in top.stdout.splitlines() if ln.startswith(node.topic(name)))
+            assert spec.type in line
+            rel = "best_effort" if spec.kind == "samples" else "reliable"
+            assert f"QoS {rel}" in line
+        diag = subprocess.run([*cli, "echo", "/diagnostics", "--count", "1", "--wait", "20"],
+                              capture_output=True, text=True, timeout=60)
+        assert diag.returncode == 0 and "realtime_factor_achieved=" in diag.stdout
+    finally:
+        assert node.stop() == 0
