@@ -37,9 +37,11 @@ def require_loopback_only() -> None:
 class NodeProcess:
     """``python -m gear_vib_node`` in a subprocess, under a unique namespace."""
 
-    def __init__(self, *sets: str, ros_args: tuple[str, ...] = ()):
+    def __init__(self, *sets: str, ros_args: tuple[str, ...] = (),
+                 args: tuple[str, ...] = ()):
         self.ns = f"/t{os.getpid()}_{next(_counter)}"
-        cmd = [sys.executable, "-m", "gear_vib_node", "--set", "node.status_period_s=0"]
+        cmd = [sys.executable, "-m", "gear_vib_node", *args, "--set",
+               "node.status_period_s=0"]
         for s in sets:
             cmd += ["--set", s]
         cmd += ["--ros-args", "-r", f"__ns:={self.ns}", *ros_args]

@@ -211,3 +211,29 @@ def test_topics_and_echo_tools(ros):
         assert diag.returncode == 0 and "realtime_factor_achieved=" in diag.stdout
     finally:
         assert node.stop() == 0
+
+
+def test_params_files_and_int_values_reach_the_node(listener, tmp_path):
+    """Both params-file forms load, and an integer in YAML for a double key is accepted."""
+    from rcl_interfaces.srv import GetParameters
+
+    ros_file = tmp_path / "ros.yaml"
+    ros_file.write_text("/**:\n  ros__parameters:\n    operating:\n      speed_rpm: 1200\n")
+    ours = tmp_path / "ours.yaml"
+    ours.write_text("surface:\n  ra_um: 0.3\n")
+    node = NodeProcess("realtime.factor=2", args=("--params-file", str(ours)),
+                       ros_args=("--params-file", str(ros_file)))
+    try:
+        client = listener.node.create_client(GetParameters, f"{node.node_name}/get_parameters")
+        assert client.wait_for_service(timeout_sec=30)
+        future = client.call_async(GetParameters.Request(
+            names=["operating.speed_rpm", "surface.ra_um", "gear.teeth_pinion"]))
+        deadline = time.monotonic() + 10
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        speed, ra, teeth = future.result().values
+        assert speed.double_value == 1200.0
+        assert ra.double_value == pytest.approx(0.3)
+        assert teeth.integer_value == 23
+    finally:
+        assert node.stop() == 0

@@ -1,0 +1,73 @@
+"""Pacing deadlines and spectrum scaling, without ROS."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from gear_vib_node.pacing import Pacer, PacingStats
+from gear_vib_node.spectra import SpectrumBuffer, amplitude_spectrum
+
+
+def test_deadlines_come_from_one_anchor():
+    p = Pacer(2.0, clock=lambda: 100.0)
+    p.anchor(sim_time=1.0, now=100.0)
+    # chunk k ends at 1 + 0.05 k; due at 100 + 0.025 k, however late earlier ones were
+    for k in range(1, 1000, 97):
+        assert p.deadline(1.0 + 0.05 * k) == pytest.approx(100.0 + 0.025 * k, abs=1e-9)
+
+
+def test_factor_change_reanchors_without_a_jump():
+    p = Pacer(1.0)
+    p.anchor(0.0, now=10.0)
+    assert p.deadline(2.0) == pytest.approx(12.0)
+    p.set_factor(4.0, sim_time=2.0, now=12.0)
+    assert p.deadline(2.0) == pytest.approx(12.0)
+    assert p.deadline(6.0) == pytest.approx(13.0)
+    p.set_factor(0.0, sim_time=6.0, now=13.0)
+    assert p.deadline(100.0) is None
+
+
+def test_wait_returns_early_on_stop():
+    p = Pacer(1.0)
+    stop = threading.Event()
+    stop.set()
+    assert p.wait_until(p.clock() + 10.0, stop) is False
+
+
+def test_stats_count_overruns_and_jitter():
+    s = PacingStats(history=5)
+    for i in range(10):
+        s.record(lateness_s=i * 1e-3, compute_s=0.002, ready_late=i >= 8)
+    assert s.chunks == 10 and s.overruns == 2
+    p50, p99 = s.jitter_ms()  # only the newest 5 kept: 5..9 ms
+    assert p50 == pytest.approx(7.0) and 8.9 < p99 <= 9.0
+    period = s.period()
+    assert period["compute_ms_mean"] == pytest.approx(2.0)
+    assert s.period()["compute_ms_max"] == 0.0  # a new period starts empty
+
+
+@pytest.mark.parametrize("n", [4096, 8191])
+def test_sinusoid_amplitude_is_its_peak(n):
+    fs = 51200.0
+    k = 300
+    f0 = k * fs / n
+    t = np.arange(n) / fs
+    x = np.column_stack([2.5 * np.sin(2 * np.pi * f0 * t) + 7.0,
+                         0.1 * np.cos(2 * np.pi * 2 * f0 * t)])
+    f, amp = amplitude_spectrum(x, fs)
+    assert f[1] == pytest.approx(fs / n)
+    assert np.argmax(amp[:, 0]) == k and amp[k, 0] == pytest.approx(2.5, rel=2e-3)
+    assert amp[2 * k, 1] == pytest.approx(0.1, rel=2e-3)
+    assert amp[0, 0] < 1e-6  # the mean (7.0) is removed
+
+
+def test_ring_buffer_keeps_the_newest_window_in_order():
+    buf = SpectrumBuffer(8, 1, 1.0)
+    assert not buf.ready
+    for start in range(0, 30, 7):
+        buf.push(np.arange(start, start + 7, dtype=float)[:, None])
+    assert buf.ready
+    assert np.array_equal(buf.window()[:, 0], np.arange(27, 35, dtype=float))
