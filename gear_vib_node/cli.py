@@ -17,7 +17,7 @@ from gear_vib_node.params import SCHEMA, ParamError, Params, parse_assignment
 from gear_vib_node.presets import DEFAULT_PRESET, PRESETS
 
 EXIT_USAGE = 2
-COMMANDS = ("simulate", "run", "topics", "echo", "params")
+COMMANDS = ("simulate", "run", "topics", "echo", "params", "info", "recover", "replay")
 
 
 def _add_param_options(parser: argparse.ArgumentParser) -> None:
@@ -47,7 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("simulate", help="run offline, as fast as possible, into a file")
     sim.add_argument("--duration", type=float, required=True, metavar="S",
                      help="simulated seconds of output")
-    sim.add_argument("--out", required=True, metavar="FILE.npz", help="output file")
+    sim.add_argument("--out", required=True, metavar="FILE.npz|FILE.mcap",
+                     help="output file: .npz (arrays) or .mcap (the node's messages)")
     sim.add_argument("--transient", type=float, default=0.0, metavar="S",
                      help="simulated seconds to run and discard before output (default 0)")
     sim.add_argument("--quiet", action="store_true", help="no progress or summary")
@@ -74,6 +75,29 @@ def build_parser() -> argparse.ArgumentParser:
     echo.add_argument("--wait", type=float, default=5.0, metavar="S",
                       help="discovery time before subscribing (default 5 s)")
 
+    inf = sub.add_parser("info", help="what a recording holds: topics, counts, duration, "
+                         "parameters, size, compression")
+    inf.add_argument("path", help="an .mcap file, a split set or a recording directory")
+
+    rec = sub.add_parser("recover", help="write a clean, indexed copy of a recording whose "
+                         "writer was killed")
+    rec.add_argument("path", help="the damaged .mcap file (or split set)")
+    rec.add_argument("--out", help="the copy (default: <name>.recovered.mcap)")
+    rec.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd")
+    rec.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+
+    rep = sub.add_parser("replay", help="publish a recording on its topics (like ros2 bag "
+                         "play)")
+    rep.add_argument("path", help="an .mcap file, a split set or a recording directory")
+    rep.add_argument("--rate", type=float, default=1.0, help="time scale (default 1)")
+    rep.add_argument("--loop", action="store_true", help="start again at the end")
+    rep.add_argument("--topics", nargs="+", metavar="TOPIC", help="only these topics")
+    rep.add_argument("--clock", action="store_true", help="publish /clock (simulation time)")
+    rep.add_argument("--reliable", action="store_true",
+                     help="publish every topic reliable, whatever was recorded")
+    rep.add_argument("--delay", type=float, default=1.0, metavar="S",
+                     help="wait S seconds for subscribers before the first message")
+
     par = sub.add_parser("params", help="list every parameter: value, unit, range, meaning")
     par.add_argument("--format", choices=("table", "yaml", "json", "markdown"),
                      default="table", help="markdown is docs/PARAMETERS.md")
@@ -99,6 +123,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_run(args, ros_args)
         if args.command == "topics":
             return cmd_topics(args)
+        if args.command in ("info", "recover", "replay"):
+            return cmd_recording(args)
         if args.command == "echo":
             from gear_vib_node.rostools import cmd_echo
 
@@ -107,6 +133,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"gear-vib: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:
+        print(f"gear-vib: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except ValueError as exc:  # RecordingError and friends: bad input files
+        if type(exc).__name__ not in ("RecordingError",):
+            raise
         print(f"gear-vib: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     return EXIT_USAGE
@@ -127,7 +158,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     _check_positive("--transient", args.transient, allow_zero=True)
     params = resolve_params(args)
     try:
-        outlet = outlet_for(args.out)
+        outlet = outlet_for(args.out, params)
     except ValueError as exc:
         raise ParamError(str(exc)) from exc
     progress = None if args.quiet else _progress_printer(args.duration)
@@ -194,6 +225,29 @@ def cmd_topics(args: argparse.Namespace) -> int:
     from gear_vib_node.rostools import cmd_topics as topics
 
     return topics(args.wait, args.all)
+
+
+def cmd_recording(args: argparse.Namespace) -> int:
+    """``gear-vib info | recover | replay``."""
+    if args.command == "info":
+        from gear_vib_node.recording.tools import info
+
+        print(info(args.path).render())
+        return 0
+    if args.command == "recover":
+        from gear_vib_node.recording.tools import recover
+
+        src = Path(args.path)
+        out = Path(args.out) if args.out else src.with_name(src.stem + ".recovered.mcap")
+        n, files = recover(src, out, args.compression, args.force)
+        print(f"wrote {out}: {n} messages from {files} file(s)")
+        return 0
+    from gear_vib_node.recording.replay import replay
+
+    if not args.rate > 0:
+        raise ParamError(f"--rate: {args.rate:g} is out of range; allowed (0, inf)")
+    return replay(args.path, args.rate, args.loop, args.topics, args.clock, args.reliable,
+                  args.delay)
 
 
 def cmd_params(args: argparse.Namespace) -> int:

@@ -69,7 +69,7 @@ def load_topics(path: Path = TOPICS_FILE) -> dict[str, TopicSpec]:
     specs = {}
     for name, t in doc["topics"].items():
         specs[name] = TopicSpec(
-            name=name, type=t["type"], kind=t["kind"], rate=t["rate"],
+            name=name, type=t["type"], kind=t["kind"], rate=" ".join(str(t["rate"]).split()),
             description=" ".join(str(t["description"]).split()),
             channels=tuple(t.get("channels", ())),
             keys=tuple((k, str(v)) for k, v in (t.get("keys") or {}).items()))

@@ -15,7 +15,6 @@ schema's reason, and streaming goes on) and applied by the compute thread betwee
 
 from __future__ import annotations
 
-import array
 import queue
 import signal
 import sys
@@ -23,12 +22,11 @@ import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
-import numpy as np
 import rclpy
-from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -42,16 +40,19 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray
 
-from gear_vib_node.layouts import TopicSpec, column_indices, layout_dims, load_topics
+from gear_vib_node.layouts import load_topics
+from gear_vib_node.messages import Serialized, StreamMessages, diagnostics
 from gear_vib_node.pacing import Pacer, PacingStats
 from gear_vib_node.params import SCHEMA, Param, ParamError, Params
+from gear_vib_node.runmeta import RunMeta
 from gear_vib_node.simulation import Chunk, Simulation
-from gear_vib_node.spectra import SpectrumBuffer
 
 NODE_NAME = "gear_vib_node"
-DIAG_NAME = "gear_vib_node: simulation"
+_MSG_TYPES = {"std_msgs/msg/Float64MultiArray": Float64MultiArray,
+              "diagnostic_msgs/msg/DiagnosticArray": DiagnosticArray,
+              "rosgraph_msgs/msg/Clock": Clock}
 
 _ROS_TYPES = {
     "float": ParameterType.PARAMETER_DOUBLE,
@@ -95,23 +96,6 @@ def qos_profile(params: Params, key: str) -> QoSProfile:
         durability=DurabilityPolicy.VOLATILE)
 
 
-def multiarray(spec: TopicSpec, rows: np.ndarray) -> Float64MultiArray:
-    """A Float64MultiArray with the documented row-major layout."""
-    msg = Float64MultiArray()
-    for d in layout_dims(spec, rows.shape[0]):
-        msg.layout.dim.append(MultiArrayDimension(label=d.label, size=d.size,
-                                                  stride=d.stride))
-    msg.layout.data_offset = 0
-    msg.data = array.array("d", np.ascontiguousarray(rows, dtype=np.float64).tobytes())
-    return msg
-
-
-def sim_time_msg(t: float) -> Time:
-    """A builtin_interfaces/Time on the simulation epoch (s since the run's start)."""
-    sec = int(np.floor(t))
-    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
-
-
 @dataclass
 class Computed:
     """A chunk and what it cost."""
@@ -140,20 +124,18 @@ class GearVibNode(Node):
         self._period_wall = time.monotonic()
         self._period_sim = 0.0
         self._solver = {"steps": 0, "rejected": 0}
+        self._record_lock = threading.Lock()
         self.sim = Simulation(self.params)
-        self._streams = {
-            name: self.create_publisher(Float64MultiArray, name, qos_profile(self.params, name))
-            for name, spec in self.topics.items() if spec.kind in ("samples", "spectrum")}
-        self._columns = {name: column_indices(spec) for name, spec in self.topics.items()
-                         if spec.kind == "samples"}
-        spec_ch = self.topics["spectrum"].channels[1:]
-        self._spectrum_cols = column_indices(TopicSpec("s", "", "samples", "", "", spec_ch))
-        self._spectrum = SpectrumBuffer(self.params["spectrum.length"], len(spec_ch),
-                                        self.sim.fs)
-        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics",
-                                               qos_profile(self.params, "diagnostics"))
-        self._clock_pub = (self.create_publisher(Clock, "/clock", QoSProfile(depth=1))
-                           if self.params["node.publish_clock"] else None)
+        self._messages = StreamMessages(self.params, self.sim.fs)
+        self._pubs = {
+            name: self.create_publisher(_MSG_TYPES[spec.type], name,
+                                        qos_profile(self.params, spec.qos_key))
+            for name, spec in self.topics.items() if spec.kind != "clock"}
+        if self.params["node.publish_clock"]:
+            self._pubs["/clock"] = self.create_publisher(Clock, "/clock", QoSProfile(depth=1))
+        self.recorder = None
+        if self.params["record.enabled"]:
+            self._start_recorder()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_timer(self.params["diagnostics.period_s"], self._publish_diagnostics)
         if self.params["node.status_period_s"] > 0:
@@ -225,7 +207,8 @@ class GearVibNode(Node):
         """
         sys.setswitchinterval(5e-4)
         self._pacer.anchor(self.sim.t_next)
-        self._period_sim = self.sim.t_next
+        self._period_sim = self._started_sim = self.sim.t_next
+        self._period_wall = self._started_wall = time.monotonic()
         for t in self._threads:
             t.start()
 
@@ -239,9 +222,11 @@ class GearVibNode(Node):
         return self._stop.is_set() and not any(t.is_alive() for t in self._threads)
 
     def join(self, timeout: float = 10.0) -> None:
-        """Wait for both threads."""
+        """Wait for both threads, then finish the recording cleanly."""
         for t in self._threads:
             t.join(timeout)
+        if not any(t.is_alive() for t in self._threads):
+            self.stop_recording()
 
     def _compute_loop(self) -> None:
         per_chunk = max(1, int(round(self.params["output.chunk_s"] * self.sim.fs)))
@@ -292,19 +277,72 @@ class GearVibNode(Node):
 
     # ---- publishing -----------------------------------------------------------------
     def publish_chunk(self, chunk: Chunk) -> None:
-        """Every sample topic, the spectrum, and /clock, for one chunk."""
-        table = np.column_stack([chunk.t, chunk.values])
-        for name, cols in self._columns.items():
-            self._streams[name].publish(multiarray(self.topics[name], table[:, cols]))
-        self._spectrum.push(table[:, self._spectrum_cols])
-        if self._spectrum.ready:
-            self._streams["spectrum"].publish(
-                multiarray(self.topics["spectrum"], self._spectrum.spectrum()))
+        """Every data topic (and /clock) for one chunk: serialised once, published, and
+        recorded as the same bytes."""
+        batch = self._messages.chunk(chunk)
         t_end = (chunk.first_index + len(chunk)) / self.sim.fs
+        if "/clock" in self._pubs:
+            batch.append(StreamMessages.clock(t_end))
+        self._emit(batch)
         self._sim_time = t_end
         self._solver = self.sim.solver_stats()
-        if self._clock_pub is not None:
-            self._clock_pub.publish(Clock(clock=sim_time_msg(t_end)))
+
+    def _emit(self, batch: list[Serialized]) -> None:
+        """Publish serialised messages and hand them to the recorder."""
+        resolved = []
+        for m in batch:
+            pub = self._pubs[m.topic]
+            pub.publish(m.data)
+            resolved.append(Serialized(pub.topic_name, m.type, m.data, m.time_ns))
+        with self._record_lock:
+            if self.recorder is None:
+                return
+            from gear_vib_node.recording.writer import RecorderError
+
+            try:
+                self.recorder.write_batch(resolved)
+            except RecorderError as exc:
+                self._record_error(f"recording stopped: {exc}")
+                self._close_recorder()
+
+    @property
+    def published(self) -> list[str]:
+        """Names of the topics this node publishes, resolved."""
+        return [p.topic_name for p in self._pubs.values()]
+
+    # ---- recording -------------------------------------------------------------------
+    def _start_recorder(self) -> None:
+        """Open the MCAP recorder; on failure report it and stream on without it."""
+        from gear_vib_node.outlets import topic_qos
+        from gear_vib_node.recording.writer import (
+            BackgroundRecorder,
+            McapRecorder,
+            RecorderError,
+            RecordOptions,
+        )
+
+        target = recording_target(self.params["record.path"])
+        try:
+            self.recorder = BackgroundRecorder(McapRecorder(
+                target, RecordOptions.of(self.params), RunMeta.of(self.params),
+                topic_qos(self.params, self.get_namespace()), self.sim.fs))
+            self.get_logger().info(f"recording to {target}")
+        except (RecorderError, OSError) as exc:
+            self._record_error(f"recording disabled: {exc}")
+            self.recorder = None
+
+    def _close_recorder(self) -> None:
+        rec, self.recorder = self.recorder, None
+        if rec is not None:
+            try:
+                rec.close()
+            except OSError as exc:
+                self._record_error(f"closing the recording failed: {exc}")
+
+    def stop_recording(self) -> None:
+        """Finish the recording cleanly (summary, index, metadata)."""
+        with self._record_lock:
+            self._close_recorder()
 
     def _record_error(self, text: str) -> None:
         self.errors += 1
@@ -339,23 +377,19 @@ class GearVibNode(Node):
     def _publish_diagnostics(self) -> None:
         values = self.diagnostics_values()
         overruns_now = self.stats.overruns
-        level, message = DiagnosticStatus.OK, "streaming"
+        level, message = "OK", "streaming"
         if overruns_now > getattr(self, "_overruns_reported", 0):
-            level, message = DiagnosticStatus.WARN, "chunks overran their deadline"
+            level, message = "WARN", "chunks overran their deadline"
         if self.errors > getattr(self, "_errors_reported", 0):
-            level, message = DiagnosticStatus.ERROR, self.last_error
+            level, message = "ERROR", self.last_error
         self._overruns_reported, self._errors_reported = overruns_now, self.errors
-        status = DiagnosticStatus(level=level, name=DIAG_NAME, message=message,
-                                  hardware_id=self.get_fully_qualified_name(),
-                                  values=[KeyValue(key=k, value=v) for k, v in values.items()])
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = sim_time_msg(self._sim_time)
-        self._diag_pub.publish(msg)
+        self._emit([diagnostics(values, level, message, self.get_fully_qualified_name(),
+                                self._sim_time)])
 
     def status_line(self) -> str:
         """One line: simulated time, achieved factor, chunks, overruns, errors."""
         now = time.monotonic()
-        last = getattr(self, "_status_last", (self._period_wall, 0.0))
+        last = getattr(self, "_status_last", (self._started_wall, self._started_sim))
         wall, sim = now - last[0], self._sim_time - last[1]
         self._status_last = (now, self._sim_time)
         achieved = sim / wall if wall > 0 else 0.0
@@ -365,6 +399,15 @@ class GearVibNode(Node):
 
     def _print_status(self) -> None:
         print(self.status_line(), file=sys.stderr, flush=True)
+
+
+def recording_target(path: str) -> Path:
+    """``record.path``: a .mcap file as is; a directory gets a new bag named after the
+    UTC start time (sortable, unique per second, and what rosbag2 tools expect)."""
+    p = Path(path)
+    if p.suffix.lower() == ".mcap":
+        return p
+    return p / time.strftime("gear_vib_%Y%m%dT%H%M%SZ", time.gmtime())
 
 
 def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
@@ -393,7 +436,7 @@ def run(overrides: dict[str, Any], ros_args: list[str], preset: str | None = Non
         signal.signal(signal.SIGINT, stop)
         signal.signal(signal.SIGTERM, stop)
         node.start()
-        print(f"[{node.get_name()}] streaming {', '.join(node.topics)} at factor "
+        print(f"[{node.get_name()}] streaming {', '.join(node.published)} at factor "
               f"{node.params['realtime.factor']:g}; Ctrl-C to stop", file=sys.stderr,
               flush=True)
         while not node.stopped:

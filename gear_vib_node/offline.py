@@ -9,8 +9,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gear_vib_node.outlets import Outlet, RunMeta
+from gear_vib_node.outlets import Outlet
 from gear_vib_node.params import Params
+from gear_vib_node.runmeta import RunMeta
 from gear_vib_node.signals import CHANNELS
 from gear_vib_node.simulation import Chunk, Simulation, SteadyReport
 

@@ -8,30 +8,17 @@ which every outlet stores with the data, so a file always says how it was made.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 
-from gear_vib_node import __version__
 from gear_vib_node.params import Params
+from gear_vib_node.runmeta import RunMeta
 from gear_vib_node.signals import CHANNELS
 from gear_vib_node.simulation import Chunk
 
-
-@dataclass(frozen=True)
-class RunMeta:
-    """What a recording says about itself."""
-
-    params_json: str
-    version: str
-    model_kind: str
-
-    @classmethod
-    def of(cls, params: Params) -> RunMeta:
-        """The metadata of a run with these parameters."""
-        return cls(params.to_json(), __version__, str(params["model.kind"]))
+__all__ = ["McapOutlet", "NpzOutlet", "Outlet", "RunMeta", "outlet_for"]
 
 
 class Outlet(Protocol):
@@ -84,10 +71,70 @@ class NpzOutlet:
         self._meta = None
 
 
-def outlet_for(path: str | Path) -> Outlet:
+class McapOutlet:
+    """Records chunks as the node would: the same serialised messages of every data
+    topic, under the namespace ``namespace`` ("/" gives /dte, /acceleration, ...)."""
+
+    def __init__(self, path: str | Path, params: Params, namespace: str = "/"):
+        self.path = Path(path)
+        self.params = params
+        self.namespace = namespace
+        self._messages = None
+        self._recorder = None
+
+    def open(self, meta: RunMeta) -> None:
+        """Create the file (fails here, before any work, if it cannot be written)."""
+        from gear_vib_node.messages import StreamMessages
+        from gear_vib_node.recording.writer import McapRecorder, RecordOptions
+
+        fs = float(self.params["output.sample_rate_hz"])
+        self._messages = StreamMessages(self.params, fs)
+        qos = topic_qos(self.params, self.namespace)
+        self._recorder = McapRecorder(self.path, RecordOptions.of(self.params), meta, qos, fs)
+
+    def write(self, chunk: Chunk) -> None:
+        """The chunk's messages, serialised once."""
+        msgs = self._messages.chunk(chunk)
+        self._recorder.write_batch([absolute(m, self.namespace) for m in msgs])
+
+    def close(self) -> None:
+        """Finish the file(s)."""
+        if self._recorder is not None:
+            self._recorder.close()
+            self._recorder = None
+
+
+def absolute(msg, namespace: str):
+    """A Serialized message with its topic resolved under ``namespace``."""
+    from dataclasses import replace
+
+    if msg.topic.startswith("/"):
+        return msg
+    ns = namespace.rstrip("/")
+    return replace(msg, topic=f"{ns}/{msg.topic}")
+
+
+def topic_qos(params: Params, namespace: str) -> dict[str, tuple[str, int]]:
+    """Absolute topic name -> (reliability, depth) from the qos.* parameters."""
+    from gear_vib_node.layouts import load_topics
+
+    ns = namespace.rstrip("/")
+    out = {}
+    for name, spec in load_topics().items():
+        key = spec.qos_key
+        if f"qos.{key}.reliability" not in params.values:
+            continue
+        topic = name if name.startswith("/") else f"{ns}/{name}"
+        out[topic] = (params[f"qos.{key}.reliability"], int(params[f"qos.{key}.depth"]))
+    return out
+
+
+def outlet_for(path: str | Path, params: Params) -> Outlet:
     """The outlet for a file name, chosen by its extension."""
     suffix = Path(path).suffix.lower()
     if suffix == ".npz":
         return NpzOutlet(path)
+    if suffix == ".mcap":
+        return McapOutlet(path, params)
     raise ValueError(f"--out {path}: unsupported file type {suffix or '(none)'!r}; "
-                     "allowed: .npz (.mcap comes with the recording module)")
+                     "allowed: .npz, .mcap")

@@ -336,6 +336,27 @@ SCHEMA: dict[str, Param] = {
         _p("spectrum.length", "int", 8192, "samples",
            "Samples per spectrum window (resolution fs/length; 6.25 Hz at the defaults).",
            lo=64, hi=1 << 22),
+        _p("spectrum.every_chunks", "int", 4, "chunks",
+           "Publish a spectrum every this many chunks (0.2 s at the defaults).", lo=1,
+           hi=10000),
+        # --- recording ---------------------------------------------------------------
+        _p("record.enabled", "bool", False, "-", "Record every topic to MCAP (the node)."),
+        _p("record.path", "str", "recordings", "-",
+           "Where to record: a directory gets one rosbag2-style bag per run, named "
+           "gear_vib_<UTC start>; a path ending in .mcap is one file."),
+        _p("record.compression", "str", "zstd", "-", "MCAP chunk compression.",
+           choices=("zstd", "lz4", "none")),
+        _p("record.zstd_level", "int", 1, "-",
+           "zstd level; simulated doubles compress ~1.1x at any level, so the fastest.",
+           lo=1, hi=22),
+        _p("record.chunk_size", "int", 4 * 1024 * 1024, "bytes",
+           "Uncompressed MCAP chunk size; a hard kill loses at most the chunk in progress.",
+           lo=4096, hi=1 << 30),
+        _p("record.split_size_mb", "float", 0.0, "MB",
+           "Start a new file when the current one reaches this size (0 = never).",
+           lo=0.0, hi=1e6),
+        _p("record.split_duration_s", "float", 0.0, "s",
+           "Start a new file after this much simulated time (0 = never).", lo=0.0, hi=1e7),
         *_qos_params(),
     ]
 }

@@ -38,7 +38,9 @@ topics:
   spectrum:
     type: std_msgs/msg/Float64MultiArray
     kind: spectrum
-    rate: one message per chunk, once spectrum.length samples have been simulated
+    rate: >-
+      one message every spectrum.every_chunks chunks (0.2 s at the defaults), once
+      spectrum.length samples have been simulated
     channels: [frequency, acc_x1, acc_y1, acc_z1, acc_x2, acc_y2, acc_z2, acc_theta2,
                dte_loa]
     description: >-
