@@ -8,12 +8,12 @@ STAMP   := $(VENV)/.installed
 NETNS   := unshare -n env ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST sh -c
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test test-inner lint bench clean
+.PHONY: run test test-inner lint bench samples clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[test,ros]"
+	$(BIN)/pip install --quiet -e ".[test,ros,mcap]"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -21,7 +21,12 @@ install: $(STAMP)
 # The node, on the default preset, until Ctrl-C. Discovery stays on this host unless you
 # say otherwise: make run ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
 run: $(STAMP)
-	$(BIN)/gear-vib run
+	$(BIN)/gear-vib run --set record.enabled=true --set record.path=recordings
+
+samples: $(STAMP)
+	$(BIN)/gear-vib simulate --duration 0.25 --transient 0.3 --out recordings/healthy.mcap --quiet
+	$(BIN)/gear-vib simulate --duration 0.25 --transient 0.3 --set surface.ra_um=0.6 \
+		--out recordings/rough.mcap --quiet
 
 test: $(STAMP)
 	$(NETNS) 'ip link set lo up && exec $(MAKE) --no-print-directory test-inner'

@@ -353,7 +353,8 @@ SCHEMA: dict[str, Param] = {
            "Uncompressed MCAP chunk size; a hard kill loses at most the chunk in progress.",
            lo=4096, hi=1 << 30),
         _p("record.split_size_mb", "float", 0.0, "MB",
-           "Start a new file when the current one reaches this size (0 = never).",
+           "Start a new file once the messages in the current one reach this size, before "
+           "compression (0 = never).",
            lo=0.0, hi=1e6),
         _p("record.split_duration_s", "float", 0.0, "s",
            "Start a new file after this much simulated time (0 = never).", lo=0.0, hi=1e7),

@@ -58,6 +58,9 @@ class NodeProcess:
         return f"{self.ns}/gear_vib_node"
 
     def output(self) -> str:
+        """Everything the node printed (also after ``stop``)."""
+        if self.log.closed:
+            return self._output
         self.log.flush()
         self.log.seek(0)
         return self.log.read()
@@ -72,6 +75,7 @@ class NodeProcess:
             self.proc.kill()
             raise
         finally:
+            self._output = self.output()
             self.log.close()
 
 

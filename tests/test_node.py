@@ -180,7 +180,7 @@ def test_bad_parameters_at_start_exit_2():
     node = NodeProcess("surface.ra_um=2")
     rc = node.proc.wait(30)
     out = node.output()
-    node.log.close()
+    node.stop()
     assert rc == 2
     assert "surface.ra_um" in out and "Traceback" not in out
 

@@ -110,6 +110,7 @@ class _FileStats:
     start_ns: int = -1
     end_ns: int = -1
     counts: dict[str, int] = field(default_factory=lambda: defaultdict(int))
+    payload_bytes: int = 0
 
 
 class McapRecorder:
@@ -212,6 +213,7 @@ class McapRecorder:
                                          publish_time=m.time_ns,
                                          sequence=stats.counts[m.topic])
                 stats.counts[m.topic] += 1
+                stats.payload_bytes += len(m.data)
                 if stats.start_ns < 0:
                     stats.start_ns = m.time_ns
                 stats.end_ns = max(stats.end_ns, m.time_ns)
@@ -226,7 +228,9 @@ class McapRecorder:
         o = self.options
         if o.split_duration_s > 0 and (t_ns - stats.start_ns) >= o.split_duration_s * 1e9:
             return True
-        return o.split_size_bytes > 0 and self._fh.tell() >= o.split_size_bytes
+        # the payload, not the file's current size: mcap holds a chunk in memory until it
+        # is full, so the file lags by up to a chunk
+        return o.split_size_bytes > 0 and stats.payload_bytes >= o.split_size_bytes
 
     def close(self) -> None:
         """Finish the current file (summary, index, footer) and the bag metadata."""

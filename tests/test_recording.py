@@ -1,0 +1,243 @@
+"""MCAP recordings without a ROS graph: offline recording, independent readers, splits,
+truncation, recovery, bad input, and the sample recordings."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gear_vib_node.recording import RecordingError, load
+from gear_vib_node.recording.reader import decode_multiarray
+from gear_vib_node.recording.tools import info, recover
+
+ROOT = Path(__file__).resolve().parents[1]
+FS = 51200.0
+
+
+def simulate(out: Path, *sets: str, duration: float = 0.3) -> None:
+    cmd = [sys.executable, "-m", "gear_vib_node", "simulate", "--duration", str(duration),
+           "--out", str(out), "--quiet"]
+    for s in sets:
+        cmd += ["--set", s]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+
+
+@pytest.fixture(scope="module")
+def offline(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("rec") / "run.mcap"
+    simulate(path, "record.chunk_size=262144")
+    return path
+
+
+def read_with_rosbags(path: Path) -> dict[str, list]:
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    out: dict[str, list] = {}
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        for conn, stamp, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            out.setdefault(conn.topic, []).append((stamp, msg))
+    return out
+
+
+def read_with_mcap_ros2(path: Path) -> dict[str, list]:
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out: dict[str, list] = {}
+    with open(path, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, channel, message, decoded in reader.iter_decoded_messages():
+            out.setdefault(channel.topic, []).append((message.log_time, decoded))
+    return out
+
+
+def assert_same_as_loader(path: Path, rec, decoded: dict[str, list]) -> None:
+    for topic, cols in rec.topics.items():
+        msgs = decoded[topic]
+        names = [c.split("[")[0] for c in msgs[0][1].layout.dim[1].label.split(",")]
+        table = np.concatenate([np.asarray(m.data).reshape(-1, len(names)) for _, m in msgs])
+        for i, name in enumerate(names):
+            assert np.array_equal(table[:, i], cols[name]), (path, topic, name)
+        # log_time is the first sample's time on the simulation epoch
+        assert [t for t, _ in msgs] == [int(round(m.data[0] * 1e9)) for _, m in msgs]
+    for topic, spec in rec.spectra.items():
+        msgs = decoded[topic]
+        last = np.asarray(msgs[-1][1].data).reshape(-1, msgs[-1][1].layout.dim[1].size)
+        assert np.array_equal(last[:, 0], spec["frequency"])
+        assert np.array_equal(last[:, 1], spec["acc_x1"][-1])
+
+
+def test_offline_recording_is_read_alike_by_independent_readers(offline):
+    rec = load(offline)
+    assert set(rec.topics) == {"/dte", "/mesh_force", "/friction_force", "/acceleration"}
+    assert rec.topics["/dte"]["t"].size == int(0.3 * FS)
+    assert_same_as_loader(offline, rec, read_with_rosbags(offline))
+    assert_same_as_loader(offline, rec, read_with_mcap_ros2(offline))
+
+
+def test_recording_follows_rosbag2_conventions(offline):
+    from mcap.reader import make_reader
+
+    with open(offline, "rb") as fh:
+        reader = make_reader(fh)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        assert header.profile == "ros2"
+        for schema in summary.schemas.values():
+            assert schema.encoding == "ros2msg"
+        fma = next(s for s in summary.schemas.values()
+                   if s.name == "std_msgs/msg/Float64MultiArray").data.decode()
+        assert "=" * 80 + "\nMSG: std_msgs/MultiArrayLayout" in fma
+        assert "MSG: std_msgs/MultiArrayDimension" in fma
+        for ch in summary.channels.values():
+            assert ch.message_encoding == "cdr"
+            assert "reliability:" in ch.metadata["offered_qos_profiles"]
+            assert ch.metadata["topic_type_hash"].startswith("RIHS01_")
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+        assert "gear_vib_node" in meta
+        assert meta["gear_vib_node"]["model_kind"] == "present"
+        assert {i.compression for i in summary.chunk_indexes} == {"zstd"}
+    rec = load(offline)
+    assert rec.params is not None and rec.params["operating.speed_rpm"] == 1000.0
+
+
+def test_mcap_and_npz_give_identical_arrays(tmp_path):
+    sets = ("operating.speed_rpm=1300", "surface.ra_um=0.3")
+    simulate(tmp_path / "x.mcap", *sets, duration=0.2)
+    simulate(tmp_path / "x.npz", *sets, duration=0.2)
+    rec = load(tmp_path / "x.mcap")
+    npz = np.load(tmp_path / "x.npz")
+    n = 0
+    for cols in rec.topics.values():
+        for name, arr in cols.items():
+            assert np.array_equal(arr, npz[name]), name
+            n += 1
+    assert n >= 20
+
+
+@pytest.mark.parametrize("compression", ["lz4", "none"])
+def test_other_compressions(tmp_path, compression):
+    path = tmp_path / "c.mcap"
+    simulate(path, f"record.compression={compression}", duration=0.1)
+    assert set(info(path).compression) == {"" if compression == "none" else compression}
+    assert load(path).topics["/dte"]["t"].size == int(0.1 * FS)
+
+
+def test_split_set_loads_as_one_series(tmp_path):
+    path = tmp_path / "s.mcap"
+    simulate(path, "record.split_duration_s=0.1", duration=0.35)
+    files = sorted(tmp_path.glob("s_*.mcap"))
+    assert len(files) == 4 and not path.exists()
+    rec = load(path)
+    k = np.round(rec.topics["/acceleration"]["t"] * FS).astype(int)
+    assert np.array_equal(k, np.arange(k.size)) and k.size == int(0.35 * FS)
+    # one file alone is part of the series
+    assert load(files[1]).topics["/dte"]["t"][0] == pytest.approx(0.1, abs=0.051)
+    # and by size
+    simulate(tmp_path / "z.mcap", "record.split_size_mb=1", duration=0.3)
+    assert len(list(tmp_path.glob("z_*.mcap"))) >= 2
+    assert load(tmp_path / "z.mcap").topics["/dte"]["t"].size == int(0.3 * FS)
+
+
+def _truncate(src: Path, dst: Path, keep: float) -> None:
+    data = src.read_bytes()
+    dst.write_bytes(data[: int(len(data) * keep)])
+
+
+def test_truncated_file_loads_complete_chunks_and_recovers(offline, tmp_path):
+    cut = tmp_path / "cut.mcap"
+    _truncate(offline, cut, 0.6)
+    with pytest.warns(UserWarning, match="clean finish"):
+        rec = load(cut)
+    full = load(offline)
+    t, t_full = rec.topics["/dte"]["t"], full.topics["/dte"]["t"]
+    assert 0 < t.size < t_full.size
+    assert np.array_equal(t, t_full[: t.size])  # a prefix, nothing garbled
+    with pytest.raises(RecordingError, match="clean finish"):
+        load(cut, strict=True)
+    fixed = tmp_path / "fixed.mcap"
+    n, _ = recover(cut, fixed)
+    assert n == sum(rec.message_counts.values())
+    from mcap.reader import SeekingReader
+
+    with open(fixed, "rb") as fh:
+        summary = SeekingReader(fh).get_summary()
+        assert summary is not None and summary.statistics.message_count == n
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        again = load(fixed)
+    assert np.array_equal(again.topics["/dte"]["t"], t)
+    assert again.params is not None
+    assert cut.stat().st_size == int(offline.stat().st_size * 0.6)  # the source is untouched
+
+
+def test_recover_refuses_to_overwrite(offline, tmp_path):
+    dst = tmp_path / "copy.mcap"
+    dst.write_bytes(b"keep me")
+    with pytest.raises(RecordingError, match="exists"):
+        recover(offline, dst)
+    assert dst.read_bytes() == b"keep me"
+
+
+def test_iterator_yields_every_chunk(offline):
+    from gear_vib_node.recording import iter_chunks
+
+    msgs = list(iter_chunks(offline, topics=["/dte"]))
+    t = np.concatenate([m.columns()["t"] for m in msgs])
+    assert np.array_equal(t, load(offline).topics["/dte"]["t"])
+
+
+def test_cdr_decoder_matches_rclpy():
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label="sample", size=3, stride=6),
+                      MultiArrayDimension(label="t[s],x[m]", size=2, stride=2)]
+    msg.data = [0.0, 1.5, 1.0, -2.5, 2.0, 3.25]
+    dims, values = decode_multiarray(serialize_message(msg))
+    assert dims == [("sample", 3, 6), ("t[s],x[m]", 2, 2)]
+    assert values.tolist() == list(msg.data)
+
+
+@pytest.mark.parametrize("make,match", [
+    (lambda p: p.write_text("this is not mcap\n" * 10), "not an MCAP file"),
+    (lambda p: p.write_bytes(b"\x89MC"), "not an MCAP file"),
+    (lambda p: p.mkdir(), "no .mcap files"),
+    (lambda p: None, "no such file"),
+])
+def test_bad_inputs_give_clear_errors(tmp_path, make, match):
+    bad = tmp_path / "bad.mcap" if match != "no .mcap files" else tmp_path / "emptydir"
+    make(bad)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    with pytest.raises(RecordingError, match=match):
+        load(bad)
+    res = subprocess.run([sys.executable, "-m", "gear_vib_node", "info", str(bad)],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and str(bad) in res.stderr and "Traceback" not in res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written, or lost
+
+
+def test_unwritable_output_path_is_a_clear_error(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "gear_vib_node", "simulate", "--duration",
+                          "0.1", "--out", "/proc/nope/x.mcap", "--quiet"],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and "/proc/nope" in res.stderr and "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize("name", ["healthy.mcap", "rough.mcap"])
+def test_sample_recordings_still_load(name):
+    path = ROOT / "recordings" / name
+    rec = load(path)
+    assert rec.params is not None and rec.topics["/acceleration"]["t"].size > 5000
+    assert path.stat().st_size < 5e6
+    ra = rec.params["surface.ra_um"]
+    assert ra == (0.1 if name == "healthy.mcap" else 0.6)

@@ -1,0 +1,178 @@
+"""Recording by the node (in its own process), hard kills, unwritable paths, and replay to
+a subscriber in this process."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from ros_support import Listener, NodeProcess, require_loopback_only, table
+from test_recording import assert_same_as_loader, read_with_mcap_ros2, read_with_rosbags
+
+from gear_vib_node.recording import load
+from gear_vib_node.recording.reader import decode_multiarray, iter_records
+
+FS = 51200.0
+
+
+@pytest.fixture(scope="module")
+def ros():
+    require_loopback_only()
+    import rclpy
+
+    rclpy.init()
+    yield rclpy
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def listener(ros):
+    lis = Listener()
+    yield lis
+    lis.close()
+
+
+def _bag_file(root: Path) -> Path:
+    (bag,) = [p for p in root.iterdir() if p.is_dir()]
+    (mcap,) = sorted(bag.glob("*.mcap"))
+    return mcap
+
+
+def _messages(path: Path) -> dict[str, list[bytes]]:
+    out: dict[str, list[bytes]] = {}
+    for ch, _, rec in iter_records([path]):
+        if ch is not None:
+            out.setdefault(ch.topic.rsplit("/", 1)[-1], []).append(bytes(rec.data))
+    return out
+
+
+def test_node_recording_is_standard_and_equals_offline(listener, tmp_path):
+    from std_msgs.msg import Float64MultiArray
+
+    node = NodeProcess("realtime.factor=3", "record.enabled=true",
+                       f"record.path={tmp_path / 'rec'}", "diagnostics.period_s=0.3")
+    listener.subscribe(Float64MultiArray, node.topic("dte"))
+    listener.wait_for(node.topic("dte"), 25, timeout=60)
+    assert node.stop() == 0
+    path = _bag_file(tmp_path / "rec")
+    assert (path.parent / "metadata.yaml").exists()
+    rec = load(path)
+    assert rec.diagnostics and rec.diagnostics[0]["name"] == "gear_vib_node: simulation"
+    assert_same_as_loader(path, rec, read_with_rosbags(path))
+    assert_same_as_loader(path, rec, read_with_mcap_ros2(path))
+    # the bag directory (metadata.yaml) reads too, with type hashes
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    with AnyReader([path.parent], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as rd:
+        conns = {c.topic: c for c in rd.connections}
+        assert conns[f"{node.ns}/dte"].digest.startswith("RIHS01_")
+        assert rd.message_count == sum(rec.message_counts.values())
+
+    offline = tmp_path / "offline.mcap"
+    subprocess.run([sys.executable, "-m", "gear_vib_node", "simulate", "--duration", "0.6",
+                    "--out", str(offline), "--quiet"], check=True, timeout=120)
+    # the same content, value for value (the CDR bytes themselves can differ: rclpy leaves
+    # alignment padding uninitialised)
+    live, off = _messages(path), _messages(offline)
+    for topic in ("dte", "mesh_force", "friction_force", "acceleration", "spectrum"):
+        n = len(off[topic])
+        assert n >= 3 and len(live[topic]) >= n
+        for a, b in zip(live[topic][:n], off[topic], strict=True):
+            dims_a, va = decode_multiarray(a)
+            dims_b, vb = decode_multiarray(b)
+            assert dims_a == dims_b and np.array_equal(va, vb), f"{topic} differs"
+
+
+def test_hard_kill_loses_at_most_the_last_chunk(listener, tmp_path):
+    from std_msgs.msg import Float64MultiArray
+
+    node = NodeProcess("realtime.factor=2", "record.enabled=true", "record.chunk_size=262144",
+                       f"record.path={tmp_path / 'rec'}", "qos.dte.reliability=reliable",
+                       "qos.dte.depth=100")
+    listener.subscribe(Float64MultiArray, node.topic("dte"), reliable=True, depth=100)
+    listener.wait_for(node.topic("dte"), 40, timeout=60)
+    node.proc.send_signal(signal.SIGKILL)
+    node.proc.wait(10)
+    node.log.close()
+    received = len(listener.messages[node.topic("dte")])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rec = load(_bag_file(tmp_path / "rec"))
+    assert any("clean finish" in str(w.message) for w in caught)
+    t = rec.topics[f"{node.ns}/dte"]["t"]
+    k = np.round(t * FS).astype(int)
+    assert np.array_equal(k, np.arange(k.size))  # from the start, no holes
+    recorded = rec.message_counts[f"{node.ns}/dte"]
+    # a 256 kB MCAP chunk holds less than one chunk of all topics (~550 kB), so at most
+    # the batch being written and the one behind it are missing
+    assert received - recorded <= 3, (received, recorded)
+
+
+def test_unwritable_record_path_is_reported_and_streaming_goes_on(listener):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from std_msgs.msg import Float64MultiArray
+
+    node = NodeProcess("realtime.factor=2", "record.enabled=true",
+                       "record.path=/proc/gear_vib_cannot_write", "diagnostics.period_s=0.3")
+    try:
+        listener.subscribe(Float64MultiArray, node.topic("dte"))
+        listener.subscribe(DiagnosticArray, "/diagnostics", reliable=True)
+        listener.wait_for(node.topic("dte"), 10, timeout=60)
+        deadline = time.monotonic() + 20
+        ours = []
+        while time.monotonic() < deadline and not ours:
+            ours = [s for m in listener.messages["/diagnostics"] for s in m.status
+                    if s.hardware_id == node.node_name]
+            time.sleep(0.1)
+        values = {kv.key: kv.value for kv in ours[-1].values}
+        assert int(values["errors"]) >= 1
+        assert "/proc/gear_vib_cannot_write" in values["last_error"]
+        n = listener.count(node.topic("dte"))
+        listener.wait_for(node.topic("dte"), n + 10, timeout=30)
+    finally:
+        assert node.stop() == 0
+    assert "/proc/gear_vib_cannot_write" in node.output()
+
+
+def test_replay_delivers_recorded_bytes_in_order(listener, tmp_path):
+    from std_msgs.msg import Float64MultiArray
+
+    path = tmp_path / "short.mcap"
+    subprocess.run([sys.executable, "-m", "gear_vib_node", "simulate", "--duration", "0.4",
+                    "--out", str(path), "--quiet"], check=True, timeout=120)
+    recorded = _messages(path)
+    ns = f"/replay{int(time.time() * 1000) % 100000}"
+    got: dict[str, list[bytes]] = {}
+    from rclpy.qos import QoSProfile
+
+    for topic in ("dte", "acceleration", "spectrum"):
+        def cb(data, topic=topic):
+            got.setdefault(topic, []).append(bytes(data))
+
+        listener.node.create_subscription(Float64MultiArray, f"/{topic}", cb,
+                                          QoSProfile(depth=100), raw=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "gear_vib_node", "replay", str(path), "--rate", "2",
+         "--reliable", "--delay", "2", "--topics", "/dte", "/acceleration", "/spectrum"],
+        capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    time.sleep(0.5)
+    for topic in ("dte", "acceleration", "spectrum"):
+        assert got.get(topic) == recorded[topic], f"{topic}: replayed bytes differ"
+    cols, data = table(_decode(got["dte"][0]))
+    assert cols[0] == "t" and data[0, 0] == 0.0
+    del ns
+
+
+def _decode(raw: bytes):
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float64MultiArray
+
+    return deserialize_message(raw, Float64MultiArray)
