@@ -40,7 +40,8 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_solver.py
-	$(NETNS) 'ip link set lo up && exec $(BIN)/python bench/bench_node.py'
+	$(NETNS) 'ip link set lo up && $(BIN)/python bench/bench_node.py && \
+		exec $(BIN)/python bench/bench_recording.py'
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

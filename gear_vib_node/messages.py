@@ -1,13 +1,16 @@
 """The ROS messages of a run, built from chunks and serialised once (CDR).
 
 The node publishes these bytes and the MCAP recorder writes the very same bytes, so a
-recording holds exactly what subscribers received; ``simulate --out x.mcap`` builds them
+recording holds exactly what subscribers received. The sample streams and spectra are
+encoded straight from numpy (``encode_multiarray``, checked against rclpy's serialiser);
+the other types go through rclpy.serialization; ``simulate --out x.mcap`` builds them
 the same way with no ROS graph (serialisation needs the message packages, not a context).
 """
 
 from __future__ import annotations
 
 import array
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,6 +52,31 @@ def multiarray(spec: TopicSpec, rows: np.ndarray) -> Float64MultiArray:
     return msg
 
 
+def encode_multiarray(spec: TopicSpec, rows: np.ndarray) -> bytes:
+    """CDR (little endian, XCDR1 as rmw_fastrtps writes) of the documented
+    Float64MultiArray, straight from numpy.
+
+    The same bytes as ``serialize_message(multiarray(spec, rows))``, less the copies
+    through array.array and the message object (a test holds the two equal, and rclpy,
+    rosbags and mcap-ros2-support decode them): the sample streams are most of what the
+    node publishes and records, so this is the cheap path for them.
+    """
+    rows = np.ascontiguousarray(rows, dtype="<f8")
+    parts = [b"\x00\x01\x00\x00", struct.pack("<I", 2)]
+    pos = 4  # bytes after the encapsulation header, for alignment
+    for d in layout_dims(spec, rows.shape[0]):
+        label = d.label.encode() + b"\x00"
+        pad = -(pos + 4 + len(label)) % 4
+        parts += [struct.pack("<I", len(label)), label, b"\x00" * pad,
+                  struct.pack("<II", d.size, d.stride)]
+        pos += 4 + len(label) + pad + 8
+    parts.append(struct.pack("<II", 0, rows.size))  # data_offset, sequence length
+    pos += 8
+    parts.append(b"\x00" * (-pos % 8))
+    parts.append(rows.tobytes())
+    return b"".join(parts)
+
+
 def sim_time_msg(t: float) -> Time:
     """A builtin_interfaces/Time on the simulation epoch (s since the run's start)."""
     ns = int(round(t * 1e9))
@@ -84,14 +112,14 @@ class StreamMessages:
         table = np.column_stack([chunk.t, chunk.values])
         t0 = time_ns(float(chunk.t[0]))
         out = [Serialized(name, self.topics[name].type,
-                          serialize_message(multiarray(self.topics[name], table[:, cols])), t0)
+                          encode_multiarray(self.topics[name], table[:, cols]), t0)
                for name, cols in self._columns.items()]
         self._spectrum.push(table[:, self._spectrum_cols])
         self._chunks += 1
         if self._spectrum.ready and self._chunks % self._every == 0:
             spec = self.topics["spectrum"]
-            msg = multiarray(spec, self._spectrum.spectrum())
-            out.append(Serialized("spectrum", spec.type, serialize_message(msg),
+            out.append(Serialized("spectrum", spec.type,
+                                  encode_multiarray(spec, self._spectrum.spectrum()),
                                   time_ns(float(chunk.t[-1]))))
         return out
 

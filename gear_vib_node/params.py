@@ -348,7 +348,7 @@ SCHEMA: dict[str, Param] = {
            choices=("zstd", "lz4", "none")),
         _p("record.zstd_level", "int", 1, "-",
            "zstd level; simulated doubles compress ~1.1x at any level, so the fastest.",
-           lo=1, hi=22),
+           lo=-7, hi=22),
         _p("record.chunk_size", "int", 4 * 1024 * 1024, "bytes",
            "Uncompressed MCAP chunk size; a hard kill loses at most the chunk in progress.",
            lo=4096, hi=1 << 30),

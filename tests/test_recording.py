@@ -241,3 +241,30 @@ def test_sample_recordings_still_load(name):
     assert path.stat().st_size < 5e6
     ra = rec.params["surface.ra_um"]
     assert ra == (0.1 if name == "healthy.mcap" else 0.6)
+
+
+def test_numpy_cdr_encoder_equals_rclpy_serialiser():
+    from rclpy.serialization import deserialize_message, serialize_message
+    from std_msgs.msg import Float64MultiArray
+
+    from gear_vib_node.layouts import load_topics
+    from gear_vib_node.messages import encode_multiarray, multiarray
+
+    rng = np.random.default_rng(5)
+    for spec in load_topics().values():
+        if not spec.channels:
+            continue
+        for rows in (1, 3, 2560):
+            data = rng.normal(size=(rows, len(spec.channels)))
+            ours = encode_multiarray(spec, data)
+            ref = multiarray(spec, data)
+            theirs = serialize_message(ref)
+            assert len(ours) == len(theirs)
+            back = deserialize_message(ours, Float64MultiArray)
+            assert back.layout == ref.layout
+            assert np.array_equal(np.asarray(back.data), data.ravel())
+            # byte for byte where rclpy writes defined bytes (it leaves padding unset)
+            d_ours, v_ours = decode_multiarray(ours)
+            d_theirs, v_theirs = decode_multiarray(theirs)
+            assert d_ours == d_theirs and np.array_equal(v_ours, v_theirs)
+            assert ours[-data.size * 8:] == theirs[-data.size * 8:]

@@ -1,0 +1,94 @@
+"""Recording benchmark: the cost of recording to the node, file size, loader speed.
+
+Run inside a loopback-only network namespace (``make bench`` does). Prints, in one run:
+- the node's throughput at factor 0 without and with recording (zstd, defaults), as seen
+  by a subscriber, and the loss in percent;
+- bytes per simulated minute at the defaults (offline recording of --seconds s, scaled);
+- the loader's speed in MB/s of file (median of 3 loads), and per compression.
+
+Usage: python bench/bench_recording.py [--fast-s 15] [--seconds 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_node import Probe, start_node  # noqa: E402
+
+
+def node_rtf(seconds: float, *sets: str) -> float:
+    ns = f"/bench_rec{len(sets)}"
+    proc = start_node(ns, "realtime.factor=0", *sets)
+    probe = Probe(ns)
+    try:
+        probe.wait_first()
+        probe.spin_for(2.0)
+        n0 = len(probe.arrivals)
+        probe.spin_for(seconds)
+        seg = probe.arrivals[n0:]
+        return (seg[-1][1] - seg[0][1]) / (seg[-1][0] - seg[0][0])
+    finally:
+        proc.terminate()
+        proc.wait(60)
+        probe.node.destroy_node()
+
+
+def offline_file(path: Path, seconds: float, *sets: str) -> None:
+    cmd = [sys.executable, "-m", "gear_vib_node", "simulate", "--duration", str(seconds),
+           "--out", str(path), "--quiet"]
+    for s in sets:
+        cmd += ["--set", s]
+    subprocess.run(cmd, check=True)
+
+
+def loader_mb_s(path: Path) -> float:
+    from gear_vib_node.recording import load
+
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        load(path)
+        times.append(time.perf_counter() - t0)
+    return path.stat().st_size / 1e6 / statistics.median(times)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--fast-s", type=float, default=15.0, help="wall s per factor-0 run")
+    ap.add_argument("--seconds", type=float, default=10.0, help="simulated s for files")
+    args = ap.parse_args()
+    if {n for _, n in socket.if_nameindex()} - {"lo"}:
+        sys.exit("bench_recording: run inside a loopback-only network namespace (make bench)")
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    import rclpy
+
+    rclpy.init()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        try:
+            print("gear_vib_node recording benchmark (defaults, zstd level 1, 4 MiB chunks)")
+            plain = node_rtf(args.fast_s)
+            rec = node_rtf(args.fast_s, "record.enabled=true", f"record.path={tmp / 'node'}")
+            print(f"node at factor 0: {plain:.1f}x without recording, {rec:.1f}x recording "
+                  f"(zstd): loss {100 * (1 - rec / plain):.1f} %")
+        finally:
+            rclpy.shutdown()
+        for comp in ("zstd", "lz4", "none"):
+            f = tmp / f"{comp}.mcap"
+            offline_file(f, args.seconds, f"record.compression={comp}")
+            per_min = f.stat().st_size / args.seconds * 60
+            print(f"{comp:5s}: {per_min / 1e6:7.1f} MB per simulated minute; loader "
+                  f"{loader_mb_s(f):6.0f} MB/s of file")
+
+
+if __name__ == "__main__":
+    main()
