@@ -96,7 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--reliable", action="store_true",
                      help="publish every topic reliable, whatever was recorded")
     rep.add_argument("--delay", type=float, default=1.0, metavar="S",
-                     help="wait S seconds for subscribers before the first message")
+                     help="wait up to S seconds for every topic to have a subscriber "
+                          "before the first message (default 1)")
 
     par = sub.add_parser("params", help="list every parameter: value, unit, range, meaning")
     par.add_argument("--format", choices=("table", "yaml", "json", "markdown"),

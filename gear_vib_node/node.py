@@ -305,6 +305,13 @@ class GearVibNode(Node):
                 self._record_error(f"recording stopped: {exc}")
                 self._close_recorder()
 
+    def flush_publishers(self, timeout_s: float = 1.0) -> None:
+        """Let reliable subscribers acknowledge the last chunk before the process ends."""
+        from rclpy.duration import Duration
+
+        for pub in self._pubs.values():
+            pub.wait_for_all_acked(Duration(seconds=timeout_s))
+
     @property
     def published(self) -> list[str]:
         """Names of the topics this node publishes, resolved."""
@@ -442,6 +449,7 @@ def run(overrides: dict[str, Any], ros_args: list[str], preset: str | None = Non
         while not node.stopped:
             executor.spin_once(timeout_sec=0.05)
         node.join()
+        node.flush_publishers()
         print(node.status_line(), file=sys.stderr, flush=True)
         return 0
     except ParamError as exc:

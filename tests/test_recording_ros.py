@@ -160,12 +160,15 @@ def test_replay_delivers_recorded_bytes_in_order(listener, tmp_path):
                                           QoSProfile(depth=100), raw=True)
     proc = subprocess.run(
         [sys.executable, "-m", "gear_vib_node", "replay", str(path), "--rate", "2",
-         "--reliable", "--delay", "2", "--topics", "/dte", "/acceleration", "/spectrum"],
+         "--reliable", "--delay", "15", "--topics", "/dte", "/acceleration", "/spectrum"],
         capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     time.sleep(0.5)
     for topic in ("dte", "acceleration", "spectrum"):
-        assert got.get(topic) == recorded[topic], f"{topic}: replayed bytes differ"
+        n = len(got.get(topic, []))
+        assert got.get(topic) == recorded[topic], (
+            f"{topic}: {n} of {len(recorded[topic])} replayed messages arrived equal; "
+            f"arrived per topic: { {k: len(v) for k, v in got.items()} }; {proc.stderr}")
     cols, data = table(_decode(got["dte"][0]))
     assert cols[0] == "t" and data[0, 0] == 0.0
     del ns

@@ -66,7 +66,11 @@ def replay(path: str | Path, rate: float = 1.0, loop: bool = False,
         clock_pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=1))
     sent = 0
     try:
-        if stop.wait(delay_s):  # let subscribers discover the publishers
+        for topic, (type_name, metadata) in channels(files).items():
+            if not topics or topic in topics:
+                pubs[topic] = node.create_publisher(message_class(type_name), topic,
+                                                    _qos(metadata, reliable))
+        if not _wait_for_subscribers(list(pubs.values()), delay_s, stop):
             return 0
         while not stop.is_set():
             wall0 = t0 = None
@@ -77,11 +81,7 @@ def replay(path: str | Path, rate: float = 1.0, loop: bool = False,
                     continue
                 if topics and ch.topic not in topics:
                     continue
-                pub = pubs.get(ch.topic)
-                if pub is None:
-                    pub = pubs[ch.topic] = node.create_publisher(
-                        message_class(schema.name), ch.topic, _qos(ch.metadata, reliable))
-                    time.sleep(0.05)  # a new publisher: give matching a moment
+                pub = pubs[ch.topic]
                 if wall0 is None:
                     wall0, t0 = time.monotonic(), rec.log_time
                 due = wall0 + (rec.log_time - t0) * 1e-9 / rate
@@ -93,6 +93,7 @@ def replay(path: str | Path, rate: float = 1.0, loop: bool = False,
                 sent += 1
             if not loop:
                 break
+        _wait_for_acks(list(pubs.values()))
         return 0
     finally:
         if not quiet:
@@ -100,6 +101,61 @@ def replay(path: str | Path, rate: float = 1.0, loop: bool = False,
                   file=sys.stderr)
         node.destroy_node()
         rclpy.shutdown()
+
+
+def _wait_for_acks(pubs: list, timeout_s: float = 3.0) -> None:
+    """Before exiting, let reliable subscribers acknowledge the last messages: a process
+    that ends right after publishing loses what is still in flight."""
+    from rclpy.duration import Duration
+
+    for p in pubs:
+        p.wait_for_all_acked(Duration(seconds=timeout_s))
+
+
+def _wait_for_subscribers(pubs: list, timeout_s: float, stop: threading.Event) -> bool:
+    """Wait until every publisher has matched a subscriber (so that reliable delivery
+    covers the first message), at most ``timeout_s``; False if stopped meanwhile."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if all(p.get_subscription_count() > 0 for p in pubs):
+            return not stop.wait(0.2)  # both ends of each match settle
+        if stop.wait(0.02):
+            return False
+    return not stop.is_set()
+
+
+def channels(files: Sequence[Path]) -> dict[str, tuple[str, dict[str, str]]]:
+    """topic -> (type, channel metadata), from each file's summary, or by a scan of the
+    records where a file has none (a killed writer's)."""
+    from mcap.reader import make_reader
+    from mcap.records import Channel, Schema
+    from mcap.stream_reader import StreamReader
+
+    out: dict[str, tuple[str, dict[str, str]]] = {}
+    for path in files:
+        with open(path, "rb") as fh:
+            summary = None
+            try:
+                summary = make_reader(fh).get_summary()
+            except Exception:  # no or damaged summary: scan instead
+                summary = None
+            if summary is not None:
+                for ch in summary.channels.values():
+                    out.setdefault(ch.topic, (summary.schemas[ch.schema_id].name,
+                                              dict(ch.metadata)))
+                continue
+            fh.seek(0)
+            schemas: dict[int, str] = {}
+            try:
+                for rec in StreamReader(fh, record_size_limit=2**31).records:
+                    if isinstance(rec, Schema):
+                        schemas[rec.id] = rec.name
+                    elif isinstance(rec, Channel):
+                        out.setdefault(rec.topic, (schemas.get(rec.schema_id, ""),
+                                                   dict(rec.metadata)))
+            except Exception:  # the torn tail of a killed writer's file
+                pass
+    return out
 
 
 def _clock(t_ns: int):
