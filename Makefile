@@ -13,7 +13,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[test,ros,mcap]"
+	$(BIN)/pip install --quiet -e ".[test,ros,mcap,plot,sweep]"
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -17,7 +17,8 @@ from gear_vib_node.params import SCHEMA, ParamError, Params, parse_assignment
 from gear_vib_node.presets import DEFAULT_PRESET, PRESETS
 
 EXIT_USAGE = 2
-COMMANDS = ("simulate", "run", "topics", "echo", "params", "info", "recover", "replay")
+COMMANDS = ("simulate", "run", "topics", "echo", "params", "info", "recover", "replay",
+            "sweep", "plot")
 
 
 def _add_param_options(parser: argparse.ArgumentParser) -> None:
@@ -99,6 +100,38 @@ def build_parser() -> argparse.ArgumentParser:
                      help="wait up to S seconds for every topic to have a subscriber "
                           "before the first message (default 1)")
 
+    sw = sub.add_parser("sweep", help="sweep one or two parameters: DTE statistics, period, "
+                        "dominant frequency, Poincare points, optionally the LLE")
+    sw.add_argument("--param", action="append", required=True, metavar="KEY",
+                    help="key to sweep; give twice for a 2-D sweep")
+    sw.add_argument("--start", action="append", type=float, required=True)
+    sw.add_argument("--stop", action="append", type=float, required=True)
+    sw.add_argument("--step", action="append", type=float, required=True)
+    sw.add_argument("--transient-cycles", type=int, default=200, metavar="N",
+                    help="mesh cycles run and discarded per point (default 200)")
+    sw.add_argument("--record-cycles", type=int, default=100, metavar="M",
+                    help="mesh cycles analysed per point (default 100)")
+    sw.add_argument("--lyapunov", action="store_true", help="also estimate the LLE (slower)")
+    sw.add_argument("--rtol", type=float, default=1e-7,
+                    help="solver rtol for the sweep (default 1e-7: Poincare sections need "
+                         "cycle-to-cycle noise far below their tolerance)")
+    sw.add_argument("--atol", type=float, default=1e-11, help="solver atol in m (default 1e-11)")
+    sw.add_argument("--out", required=True, metavar="results.csv")
+    sw.add_argument("--plot", metavar="out.png", help="draw the bifurcation diagram")
+    grp = sw.add_mutually_exclusive_group()
+    grp.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="local Dask workers (default: one per core; 0 = no Dask)")
+    grp.add_argument("--scheduler", metavar="tcp://host:8786",
+                     help="an existing Dask scheduler instead of a local cluster")
+    _add_param_options(sw)
+
+    pl = sub.add_parser("plot", help="draw figures from an .npz, .mcap or sweep .csv")
+    pl.add_argument("path")
+    pl.add_argument("--what", default="all",
+                    choices=("time", "phase", "poincare", "fft", "waterfall", "bifurcation",
+                             "dte_max", "all"))
+    pl.add_argument("--out", required=True, metavar="DIR")
+
     par = sub.add_parser("params", help="list every parameter: value, unit, range, meaning")
     par.add_argument("--format", choices=("table", "yaml", "json", "markdown"),
                      default="table", help="markdown is docs/PARAMETERS.md")
@@ -124,6 +157,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_run(args, ros_args)
         if args.command == "topics":
             return cmd_topics(args)
+        if args.command == "sweep":
+            return cmd_sweep(args)
+        if args.command == "plot":
+            return cmd_plot(args)
         if args.command in ("info", "recover", "replay"):
             return cmd_recording(args)
         if args.command == "echo":
@@ -226,6 +263,55 @@ def cmd_topics(args: argparse.Namespace) -> int:
     from gear_vib_node.rostools import cmd_topics as topics
 
     return topics(args.wait, args.all)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``gear-vib sweep``: parallel, resumable, with progress."""
+    from gear_vib_node.analysis.sweep import (
+        axes_from_args,
+        print_progress,
+        run_sweep,
+        with_sweep_tolerances,
+    )
+
+    params = with_sweep_tolerances(resolve_params(args), args.rtol, args.atol)
+    axes = axes_from_args(args.param, args.start, args.stop, args.step)
+    for name, v in (("--transient-cycles", args.transient_cycles),
+                    ("--record-cycles", args.record_cycles)):
+        if v < (0 if name == "--transient-cycles" else 2):
+            raise ParamError(f"{name}: {v} is out of range; allowed "
+                             f"{'[0' if name == '--transient-cycles' else '[2'}, inf)")
+    if args.workers is not None and args.workers < 0:
+        raise ParamError(f"--workers: {args.workers} is out of range; allowed [0, inf)")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    n_points = 1
+    for a in axes:
+        n_points *= len(a.values)
+    print(f"gear-vib sweep: {n_points} points of {' x '.join(a.key for a in axes)} into "
+          f"{out}", file=sys.stderr)
+    done = run_sweep(params.to_json(), axes, out, args.transient_cycles, args.record_cycles,
+                     args.lyapunov, args.workers, args.scheduler, print_progress)
+    print(f"computed {done} points ({n_points - done} were already in {out})",
+          file=sys.stderr)
+    if args.plot:
+        from gear_vib_node.plots import plot_sweep
+
+        print(f"wrote {plot_sweep(out, Path(args.plot))}", file=sys.stderr)
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    """``gear-vib plot``: figures into a directory."""
+    from gear_vib_node.plots import plot_file
+
+    try:
+        paths = plot_file(Path(args.path), args.what, Path(args.out))
+    except (ValueError, ImportError, FileNotFoundError) as exc:
+        raise ParamError(str(exc)) from exc
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
 
 
 def cmd_recording(args: argparse.Namespace) -> int:
