@@ -8,7 +8,7 @@ STAMP   := $(VENV)/.installed
 NETNS   := unshare -n env ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST sh -c
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test test-inner lint bench samples clean
+.PHONY: run test test-inner lint bench samples reproduce clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -41,7 +41,11 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_solver.py
 	$(NETNS) 'ip link set lo up && $(BIN)/python bench/bench_node.py && \
-		exec $(BIN)/python bench/bench_recording.py'
+		$(BIN)/python bench/bench_recording.py && exec $(BIN)/python bench/bench_sweep.py'
+
+# every figure and number of docs/REPRODUCTION.md, into docs/figures (resumable)
+reproduce: $(STAMP)
+	$(NETNS) 'ip link set lo up && exec $(BIN)/python -m gear_vib_node.reproduce --out docs/figures'
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -82,6 +82,7 @@ def finding_table3(out: Path, workers: int | None) -> dict[str, Any]:
         for n in (800.0, 1800.0, 2800.0):
             r = residual(base, k, n, base["operating.pinion_torque"])
             table[f"{k:g}@{n:g}"] = {"m_loa_percent": r.m_loa, "m_oloa_percent": r.m_oloa,
+                                     "m_rms_percent": r.m_rms,
                                      "present_dte_max_m": r.present_dte_max,
                                      "traditional_dte_max_m": r.traditional_dte_max}
     return table
@@ -93,10 +94,13 @@ def finding_fig7(out: Path, workers: int | None) -> dict[str, Any]:
     torques = [10.0, 25.0, 50.0, 100.0, 150.0, 200.0]
     rows = [residual(base, 6e6, 800.0, tq) for tq in torques]
     m = [r.m_loa for r in rows]
+    m_rms = [r.m_rms for r in rows]
     _line_plot(out / "fig7_residual_vs_torque.png", "pinion torque (N*m)",
-               "residual factor m along LOA (%)", {"6e6 N/m, 800 rpm": (torques, m)},
-               "Present vs traditional model: residual factor over torque (cf. Fig. 7)")
-    return {"torque_nm": torques, "m_loa_percent": m}
+               "residual factor m (%)", {"max DTE along LOA": (torques, m),
+                                         "DTE fluctuation (RMS)": (torques, m_rms)},
+               "Present vs traditional, 6e6 N/m, 800 rpm: residual factor over torque "
+               "(cf. Fig. 7)")
+    return {"torque_nm": torques, "m_loa_percent": m, "m_rms_percent": m_rms}
 
 
 def finding_fig8(out: Path, workers: int | None) -> dict[str, Any]:

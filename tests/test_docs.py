@@ -56,3 +56,13 @@ def test_msgs_doc_channels_are_known():
     for spec in load_topics().values():
         for c in spec.channels:
             assert c == "frequency" or c in CHANNELS, f"{spec.name}: unknown channel {c}"
+
+
+def test_reproduction_figures_exist():
+    import re
+
+    text = (ROOT / "docs" / "REPRODUCTION.md").read_text()
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert len(images) >= 5
+    for rel in images:
+        assert (ROOT / "docs" / rel).exists(), f"{rel}: run make reproduce"

@@ -3,8 +3,10 @@
 m = (DTE_present - DTE_traditional) / DTE_traditional, in percent, for a DTE measure of
 each model run at the same operating point: ``dte_max`` (the largest dynamic
 transmission error along the line of action, the paper's "transmission error-Max") and
-``dte_oloa_max`` (off the line of action). Each model runs from its own static
-equilibrium through the same transient; see ``sweep.evaluate_point``.
+``dte_oloa_max`` (off the line of action), and ``dte_rms``, the fluctuation about the
+mean, which leaves out the static shift of the mean that the centre separation causes.
+Each model runs from its own static equilibrium through the same transient; see
+``sweep.evaluate_point``.
 """
 
 from __future__ import annotations
@@ -28,12 +30,20 @@ class Residual:
     traditional_dte_max: float
     present_oloa_max: float
     traditional_oloa_max: float
+    present_dte_rms: float
+    traditional_dte_rms: float
 
     @property
     def m_loa(self) -> float:
         """Residual factor along the line of action (%)."""
         return 100.0 * (self.present_dte_max - self.traditional_dte_max) / \
             self.traditional_dte_max
+
+    @property
+    def m_rms(self) -> float:
+        """Residual factor of the DTE fluctuation (RMS about the mean) (%)."""
+        return 100.0 * (self.present_dte_rms - self.traditional_dte_rms) / \
+            self.traditional_dte_rms
 
     @property
     def m_oloa(self) -> float:
@@ -54,4 +64,5 @@ def residual(base: Params, shaft_stiffness: float, speed_rpm: float, torque_nm: 
                                     transient_cycles, record_cycles, False, grid)["row"]
     return Residual(shaft_stiffness, speed_rpm, torque_nm,
                     rows["present"]["dte_max"], rows["traditional"]["dte_max"],
-                    rows["present"]["dte_oloa_max"], rows["traditional"]["dte_oloa_max"])
+                    rows["present"]["dte_oloa_max"], rows["traditional"]["dte_oloa_max"],
+                    rows["present"]["dte_rms"], rows["traditional"]["dte_rms"])
