@@ -75,7 +75,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         try:
-            print("gear_vib_node recording benchmark (defaults, zstd level 1, 4 MiB chunks)")
+            print("gear_vib_node recording benchmark (defaults: zstd level -5, 4 MiB chunks)")
             plain = node_rtf(args.fast_s)
             rec = node_rtf(args.fast_s, "record.enabled=true", f"record.path={tmp / 'node'}")
             print(f"node at factor 0: {plain:.1f}x without recording, {rec:.1f}x recording "

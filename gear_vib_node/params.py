@@ -346,8 +346,9 @@ SCHEMA: dict[str, Param] = {
            "gear_vib_<UTC start>; a path ending in .mcap is one file."),
         _p("record.compression", "str", "zstd", "-", "MCAP chunk compression.",
            choices=("zstd", "lz4", "none")),
-        _p("record.zstd_level", "int", 1, "-",
-           "zstd level; simulated doubles compress ~1.1x at any level, so the fastest.",
+        _p("record.zstd_level", "int", -5, "-",
+           "zstd level. Simulated doubles compress little at any level (1.12x at -5, 1.22x "
+           "at 1, 1.24x at 3), and the fastest level costs the node least CPU.",
            lo=-7, hi=22),
         _p("record.chunk_size", "int", 4 * 1024 * 1024, "bytes",
            "Uncompressed MCAP chunk size; a hard kill loses at most the chunk in progress.",

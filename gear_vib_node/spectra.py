@@ -7,15 +7,25 @@ amplitude A at a bin frequency shows a peak of height A, in the channel's own un
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
+
+
+@cache
+def _window(n: int) -> tuple[np.ndarray, float]:
+    """Hann window without its zero end points, and the amplitude scale 2/sum(w)."""
+    w = np.hanning(n + 2)[1:-1]
+    w.flags.writeable = False
+    return w, 2.0 / w.sum()
 
 
 def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
     """(frequencies in Hz, amplitudes) of the columns of ``x`` (samples x channels)."""
     n = x.shape[0]
-    w = np.hanning(n + 2)[1:-1]  # periodic-like Hann without the zero end points
+    w, scale = _window(n)
     xw = (x - x.mean(axis=0)) * w[:, None]
-    amp = np.abs(np.fft.rfft(xw, axis=0)) * (2.0 / w.sum())
+    amp = np.abs(np.fft.rfft(xw, axis=0)) * scale
     amp[0] *= 0.5
     if n % 2 == 0:
         amp[-1] *= 0.5

@@ -62,7 +62,9 @@ def test_node_recording_is_standard_and_equals_offline(listener, tmp_path):
     assert node.stop() == 0
     path = _bag_file(tmp_path / "rec")
     assert (path.parent / "metadata.yaml").exists()
-    rec = load(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # SIGTERM finished the file: summary and footer
+        rec = load(path)
     assert rec.diagnostics and rec.diagnostics[0]["name"] == "gear_vib_node: simulation"
     assert_same_as_loader(path, rec, read_with_rosbags(path))
     assert_same_as_loader(path, rec, read_with_mcap_ros2(path))

@@ -52,7 +52,7 @@ class RecordOptions:
     """How to write: compression, chunk size (bytes), splitting (0 = never)."""
 
     compression: str = "zstd"
-    zstd_level: int = 1
+    zstd_level: int = -5
     chunk_size: int = 4 * 1024 * 1024
     split_size_bytes: int = 0
     split_duration_s: float = 0.0
@@ -70,12 +70,12 @@ class _LevelledZstd:
     """Stands in for the zstandard module inside mcap.writer.
 
     mcap's writer compresses each chunk with ``zstandard.compress(data)``, the library's
-    level 3. Simulated doubles barely compress (about 1.1x at any level), and level 3
-    costs twice the CPU of level 1, which the node needs for simulating; this shim lets
+    level 3. Simulated doubles barely compress (1.12x at level -5, 1.24x at 3), and level
+    3 costs five times the CPU of -5, CPU the node needs for simulating; this shim lets
     ``record.zstd_level`` choose. One compressor per thread (they are not thread-safe).
     """
 
-    level = 1
+    level = -5
 
     def __init__(self) -> None:
         self._local = threading.local()
