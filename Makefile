@@ -10,7 +10,10 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 .PHONY: run test test-inner lint bench samples reproduce clean
 
-$(STAMP): pyproject.toml
+# numba's on-disk cache tracks each kernel's own file, not the compilation policy in
+# model/jit.py: a policy change clears the cache
+$(STAMP): pyproject.toml gear_vib_node/model/jit.py
+	find gear_vib_node -name '*.nbi' -delete -o -name '*.nbc' -delete
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e ".[test,ros,mcap,plot,sweep]"
@@ -49,3 +52,4 @@ reproduce: $(STAMP)
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
+	find gear_vib_node -name '*.nbi' -delete -o -name '*.nbc' -delete

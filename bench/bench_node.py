@@ -26,6 +26,13 @@ import numpy as np
 FS = 51200.0
 
 
+def require_loopback_only(name: str) -> None:
+    """Exit unless this process sees loopback only (DDS must not multicast elsewhere)."""
+    if {n for _, n in socket.if_nameindex()} - {"lo"}:
+        sys.exit(f"{name}: run inside a loopback-only network namespace (make bench)")
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
 def bare_solver_rtf(seconds: float, repeats: int = 3) -> float:
     """Median real-time factor of Simulation.run_for in 0.05 s chunks, no ROS."""
     from gear_vib_node.params import Params
@@ -153,9 +160,7 @@ def main() -> None:
     ap.add_argument("--fast-s", type=float, default=20.0, help="wall s at factor 0")
     ap.add_argument("--paced-s", type=float, default=60.0, help="wall s at factor 1")
     args = ap.parse_args()
-    if {n for _, n in socket.if_nameindex()} - {"lo"}:
-        sys.exit("bench_node: run inside a loopback-only network namespace (make bench)")
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    require_loopback_only("bench_node")
     import rclpy
 
     rclpy.init()

@@ -12,8 +12,6 @@ Usage: python bench/bench_recording.py [--fast-s 15] [--seconds 10]
 from __future__ import annotations
 
 import argparse
-import os
-import socket
 import statistics
 import subprocess
 import sys
@@ -22,7 +20,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_node import Probe, start_node  # noqa: E402
+from bench_node import Probe, require_loopback_only, start_node  # noqa: E402
 
 
 def node_rtf(seconds: float, *sets: str) -> float:
@@ -66,9 +64,7 @@ def main() -> None:
     ap.add_argument("--fast-s", type=float, default=15.0, help="wall s per factor-0 run")
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated s for files")
     args = ap.parse_args()
-    if {n for _, n in socket.if_nameindex()} - {"lo"}:
-        sys.exit("bench_recording: run inside a loopback-only network namespace (make bench)")
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    require_loopback_only("bench_recording")
     import rclpy
 
     rclpy.init()

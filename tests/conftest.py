@@ -17,6 +17,29 @@ def run(overrides: dict | None = None, duration: float = 0.1, transient: float =
     return sim, sim.run_for(duration)
 
 
+@pytest.fixture(scope="module")
+def ros():
+    """rclpy, initialised in this (test) process; skips outside a loopback-only netns."""
+    from ros_support import require_loopback_only
+
+    require_loopback_only()
+    import rclpy
+
+    rclpy.init()
+    yield rclpy
+    rclpy.shutdown()
+
+
+@pytest.fixture
+def listener(ros):
+    """A subscriber node in this process (ros_support.Listener), spun in a thread."""
+    from ros_support import Listener
+
+    lis = Listener()
+    yield lis
+    lis.close()
+
+
 @pytest.fixture(scope="session")
 def default_run() -> tuple[Simulation, Chunk]:
     """The default preset (present model, friction and fractal on, 1000 rpm), 0.2 s after

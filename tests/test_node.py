@@ -7,30 +7,13 @@ import time
 
 import numpy as np
 import pytest
-from ros_support import Listener, NodeProcess, require_loopback_only, table
+from ros_support import NodeProcess, require_loopback_only, table
 
 from gear_vib_node.layouts import Dim, check_layout, load_topics
 
 FS = 51200.0
 NEW_RPM = 1370.0
 ACC = ("acc_x1", "acc_y1", "acc_z1", "acc_x2", "acc_y2", "acc_z2", "acc_theta2")
-
-
-@pytest.fixture(scope="module")
-def ros():
-    require_loopback_only()
-    import rclpy
-
-    rclpy.init()
-    yield rclpy
-    rclpy.shutdown()
-
-
-@pytest.fixture
-def listener(ros):
-    lis = Listener()
-    yield lis
-    lis.close()
 
 
 def _types():

@@ -11,31 +11,13 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import pytest
-from ros_support import Listener, NodeProcess, require_loopback_only, table
+from ros_support import NodeProcess, table
 from test_recording import assert_same_as_loader, read_with_mcap_ros2, read_with_rosbags
 
 from gear_vib_node.recording import load
 from gear_vib_node.recording.reader import decode_multiarray, iter_records
 
 FS = 51200.0
-
-
-@pytest.fixture(scope="module")
-def ros():
-    require_loopback_only()
-    import rclpy
-
-    rclpy.init()
-    yield rclpy
-    rclpy.shutdown()
-
-
-@pytest.fixture
-def listener(ros):
-    lis = Listener()
-    yield lis
-    lis.close()
 
 
 def _bag_file(root: Path) -> Path:
