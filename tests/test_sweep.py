@@ -124,3 +124,18 @@ def test_bad_sweep_input(tmp_path, args, match):
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert res.returncode == 2 and match in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_fresh_and_cached_kernels_give_the_same_bits(tmp_path):
+    """A kernel compiled in this process and the same kernel loaded from numba's cache
+    must agree to the last bit, or sweep workers disagree with each other."""
+    import os
+
+    code = ("import hashlib; from gear_vib_node.params import Params; "
+            "from gear_vib_node.simulation import Simulation; "
+            "c = Simulation(Params.resolve()).run_for(0.02); "
+            "print(hashlib.sha1(c.values.tobytes()).hexdigest())")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    runs = [subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                           text=True, timeout=300, check=True).stdout for _ in range(2)]
+    assert runs[0] == runs[1]  # the first compiles, the second loads the cache

@@ -3,10 +3,11 @@
 error_model="numpy" lets a division by zero give inf/nan as in numpy instead of a Python
 exception: that removes a zero test from every division in the hot loop, and the solver
 checks for non-finite states itself. fastmath is limited to flags that keep NaN and inf
-semantics (the solver's finiteness checks must survive) and keep every result
-independent of where arrays sit in memory: no "reassoc", with which LLVM's vectorised
-reductions peel by alignment and sum in a different order from one process to the next
-(a sweep's Dask workers then differed from a sequential run in the 10th digit). nogil lets the
+semantics (the solver's finiteness checks must survive) and that give the same bits
+wherever and however a kernel was compiled: no "reassoc" (vectorised reductions would
+sum in an alignment-dependent order) and no "contract" (a freshly JIT-compiled kernel
+fused multiply-adds differently from the same kernel loaded from numba's cache, so a
+sweep's first worker and the others differed in the 10th digit). nogil lets the
 node publish one chunk while the next one is being computed.
 """
 
@@ -14,7 +15,7 @@ from __future__ import annotations
 
 import numba as nb
 
-FASTMATH = {"contract", "arcp", "nsz"}
+FASTMATH = {"arcp", "nsz"}
 
 
 def kernel(fn=None, *, inline: bool = False):
