@@ -61,8 +61,9 @@ def loader_mb_s(path: Path) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--fast-s", type=float, default=15.0, help="wall s per factor-0 run")
+    ap.add_argument("--fast-s", type=float, default=8.0, help="wall s per factor-0 run")
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated s for files")
+    ap.add_argument("--pairs", type=int, default=3, help="with/without runs to alternate")
     args = ap.parse_args()
     require_loopback_only("bench_recording")
     import rclpy
@@ -71,11 +72,16 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         try:
-            print("gear_vib_node recording benchmark (defaults: zstd level -5, 4 MiB chunks)")
-            plain = node_rtf(args.fast_s)
-            rec = node_rtf(args.fast_s, "record.enabled=true", f"record.path={tmp / 'node'}")
-            print(f"node at factor 0: {plain:.1f}x without recording, {rec:.1f}x recording "
-                  f"(zstd): loss {100 * (1 - rec / plain):.1f} %")
+            print("gear_vib_node recording benchmark (defaults: zstd level -5, 256 KiB chunks)")
+            plain, rec = [], []
+            for _ in range(args.pairs):  # alternate, so drifts in machine load cancel
+                plain.append(node_rtf(args.fast_s))
+                rec.append(node_rtf(args.fast_s, "record.enabled=true",
+                                    f"record.path={tmp / 'node'}"))
+            p, r = statistics.median(plain), statistics.median(rec)
+            print(f"node at factor 0 (median of {args.pairs} alternating runs): {p:.1f}x "
+                  f"without recording, {r:.1f}x recording (zstd): loss "
+                  f"{100 * (1 - r / p):.1f} %")
         finally:
             rclpy.shutdown()
         for comp in ("zstd", "lz4", "none"):

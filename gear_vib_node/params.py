@@ -350,9 +350,10 @@ SCHEMA: dict[str, Param] = {
            "zstd level. Simulated doubles compress little at any level (1.12x at -5, 1.22x "
            "at 1, 1.24x at 3), and the fastest level costs the node least CPU.",
            lo=-7, hi=22),
-        _p("record.chunk_size", "int", 4 * 1024 * 1024, "bytes",
-           "Uncompressed MCAP chunk size; a hard kill loses at most the chunk in progress.",
-           lo=4096, hi=1 << 30),
+        _p("record.chunk_size", "int", 256 * 1024, "bytes",
+           "Uncompressed MCAP chunk size; a hard kill loses at most the chunk in progress. "
+           "Chunks that fit the CPU cache make recording cheap: 256 KiB costs the node at "
+           "factor 0 half the throughput 4 MiB does.", lo=4096, hi=1 << 30),
         _p("record.split_size_mb", "float", 0.0, "MB",
            "Start a new file once the messages in the current one reach this size, before "
            "compression (0 = never).",

@@ -53,7 +53,7 @@ class RecordOptions:
 
     compression: str = "zstd"
     zstd_level: int = -5
-    chunk_size: int = 4 * 1024 * 1024
+    chunk_size: int = 256 * 1024
     split_size_bytes: int = 0
     split_duration_s: float = 0.0
 
