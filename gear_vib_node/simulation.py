@@ -128,7 +128,7 @@ class Simulation:
         t_end = self.t_next + duration
         advance_to(self.state, np.array([t_end]), self.p, self.fr, self.sp, self.rtol,
                    self.atol, self.max_step)
-        self._resume_after(t_end)
+        self.resume_after(t_end)
 
     def settle(self, tol_m: float, max_s: float, points_per_cycle: int = 64,
                cycles_per_batch: int = 16) -> SteadyReport:
@@ -153,13 +153,13 @@ class Simulation:
                 if prev is not None:
                     diff = float(np.max(np.abs(cyc - prev)))
                     if diff < tol_m:
-                        self._resume_after(t[-1])
+                        self.resume_after(t[-1])
                         return SteadyReport(True, cycles, diff, t[-1])
                 prev = cyc
-        self._resume_after(t[-1])
+        self.resume_after(t[-1])
         return SteadyReport(False, cycles, diff, float(t[-1]))
 
-    def _resume_after(self, t_end: float) -> None:
+    def resume_after(self, t_end: float) -> None:
         """Continue the output grid at the first sample after t_end."""
         self.next_index = max(self.next_index, int(math.floor(t_end * self.fs)) + 1)
 

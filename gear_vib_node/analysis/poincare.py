@@ -76,7 +76,7 @@ def poincare_points(sim: Simulation, period_s: float, n_points: int,
     _, values = advance_to(sim.state, t, sim.p, sim.fr, sim.sp, sim.rtol, sim.atol,
                            sim.max_step)
     # keep the simulation's output grid after the section, as skip() does
-    sim._resume_after(float(t[-1]))
+    sim.resume_after(float(t[-1]))
     return values[:, _SECTION_COLUMNS].copy()
 
 
