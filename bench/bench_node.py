@@ -105,9 +105,10 @@ class Probe:
             raise RuntimeError("no dte message from the node")
 
 
-def node_rtf_factor0(seconds: float) -> float:
-    ns = "/bench_fast"
-    proc = start_node(ns, "realtime.factor=0")
+def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast") -> float:
+    """The node's throughput at factor 0 (simulated s per wall s), from the time column a
+    subscriber receives over ``seconds`` of wall time, after 2 s of start-up."""
+    proc = start_node(ns, "realtime.factor=0", *sets)
     probe = Probe(ns)
     try:
         probe.wait_first()
@@ -118,7 +119,7 @@ def node_rtf_factor0(seconds: float) -> float:
         return (seg[-1][1] - seg[0][1]) / (seg[-1][0] - seg[0][0])
     finally:
         proc.terminate()
-        proc.wait(20)
+        proc.wait(60)  # a recording node finishes its file first
         probe.node.destroy_node()
 
 

@@ -20,24 +20,12 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_node import Probe, require_loopback_only, start_node  # noqa: E402
+from bench_node import node_rtf_factor0, require_loopback_only  # noqa: E402
 
 
 def node_rtf(seconds: float, *sets: str) -> float:
-    ns = f"/bench_rec{len(sets)}"
-    proc = start_node(ns, "realtime.factor=0", *sets)
-    probe = Probe(ns)
-    try:
-        probe.wait_first()
-        probe.spin_for(2.0)
-        n0 = len(probe.arrivals)
-        probe.spin_for(seconds)
-        seg = probe.arrivals[n0:]
-        return (seg[-1][1] - seg[0][1]) / (seg[-1][0] - seg[0][0])
-    finally:
-        proc.terminate()
-        proc.wait(60)
-        probe.node.destroy_node()
+    """Throughput at factor 0 with these --set options (see bench_node)."""
+    return node_rtf_factor0(seconds, *sets, ns=f"/bench_rec{len(sets)}")
 
 
 def offline_file(path: Path, seconds: float, *sets: str) -> None:
