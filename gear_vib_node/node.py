@@ -125,6 +125,9 @@ class GearVibNode(Node):
         self._period_sim = 0.0
         self._solver = {"steps": 0, "rejected": 0}
         self._record_lock = threading.Lock()
+        self._overruns_reported = 0  # what the last diagnostics said, for WARN/ERROR
+        self._errors_reported = 0
+        self._status_last = (time.monotonic(), 0.0)  # (wall, sim) of the last status line
         self.sim = Simulation(self.params)
         self._messages = StreamMessages(self.params, self.sim.fs)
         self._pubs = {
@@ -207,8 +210,9 @@ class GearVibNode(Node):
         """
         sys.setswitchinterval(5e-4)
         self._pacer.anchor(self.sim.t_next)
-        self._period_sim = self._started_sim = self.sim.t_next
-        self._period_wall = self._started_wall = time.monotonic()
+        self._period_sim = self.sim.t_next
+        self._period_wall = time.monotonic()
+        self._status_last = (self._period_wall, self._period_sim)
         for t in self._threads:
             t.start()
 
@@ -385,9 +389,9 @@ class GearVibNode(Node):
         values = self.diagnostics_values()
         overruns_now = self.stats.overruns
         level, message = "OK", "streaming"
-        if overruns_now > getattr(self, "_overruns_reported", 0):
+        if overruns_now > self._overruns_reported:
             level, message = "WARN", "chunks overran their deadline"
-        if self.errors > getattr(self, "_errors_reported", 0):
+        if self.errors > self._errors_reported:
             level, message = "ERROR", self.last_error
         self._overruns_reported, self._errors_reported = overruns_now, self.errors
         self._emit([diagnostics(values, level, message, self.get_fully_qualified_name(),
@@ -396,7 +400,7 @@ class GearVibNode(Node):
     def status_line(self) -> str:
         """One line: simulated time, achieved factor, chunks, overruns, errors."""
         now = time.monotonic()
-        last = getattr(self, "_status_last", (self._started_wall, self._started_sim))
+        last = self._status_last
         wall, sim = now - last[0], self._sim_time - last[1]
         self._status_last = (now, self._sim_time)
         achieved = sim / wall if wall > 0 else 0.0

@@ -99,6 +99,15 @@ def _save(fig, out_png: str | Path) -> Path:
     return out
 
 
+def _main_and_lower(lower: bool):
+    """A figure with a main axis and, when ``lower``, a shorter panel below sharing x."""
+    fig = _figure(figsize=(8, 6.5 if lower else 4.8), layout="constrained")
+    if lower:
+        ax, below = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
+        return fig, ax, below
+    return fig, fig.add_subplot(), None
+
+
 def _colours(n: int, name: str = "viridis"):
     from matplotlib import colormaps
 
@@ -456,11 +465,7 @@ def plot_bifurcation(points: Any, out_png: str | Path, lle: Any = None,
     pts = _columns(points, ("value", "dte", "value2"), "Poincaré points")
     lyap = _columns(lle, ("value", "lle", "value2"), "LLE") if lle is not None else None
     has_lle = lyap is not None and bool(np.isfinite(lyap["lle"]).any())
-    fig = _figure(figsize=(8, 6.5 if has_lle else 4.8), layout="constrained")
-    if has_lle:
-        ax, axl = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
-    else:
-        ax, axl = fig.add_subplot(), None
+    fig, ax, axl = _main_and_lower(has_lle)
     groups = _groups(pts["value2"])
     colours = ["k"] if len(groups) == 1 else _colours(len(groups))
     ms = 1.5 if pts["value"].size > 2000 else 2.5
@@ -506,11 +511,7 @@ def plot_sweep_stats(rows: Any, out_png: str | Path, param: str | None = None,
     o = np.lexsort((np.nan_to_num(cols["value2"]), cols["value"]))
     cols = {k: a[o] for k, a in cols.items()}
     has_period = bool(np.isfinite(cols["period"]).any())
-    fig = _figure(figsize=(8, 6.5 if has_period else 4.8), layout="constrained")
-    if has_period:
-        ax, axp = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
-    else:
-        ax, axp = fig.add_subplot(), None
+    fig, ax, axp = _main_and_lower(has_period)
     groups = _groups(cols["value2"])
     v = cols["value"]
     if len(groups) == 1:

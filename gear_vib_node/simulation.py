@@ -24,7 +24,6 @@ from gear_vib_node.model.equations import (
     N_STATE,
     OUTPUTS,
     evaluate,
-    mean_mesh_stiffness,
     pack,
     pinion_motion,
     scratch,
@@ -242,7 +241,3 @@ def _predictor(ps: np.ndarray) -> np.ndarray:
     q[6] = -(ps[I_B0] + 2e-3) / ps[I_COSB]  # delta_L = -u2 cos(beta) at centred gears
     return q
 
-
-def nominal_mesh_stiffness(params: Params) -> float:
-    """ISO 6336-1 mean mesh stiffness (N/m) of the parameter set."""
-    return mean_mesh_stiffness(params)

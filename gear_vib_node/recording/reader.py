@@ -23,6 +23,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from gear_vib_node.params import ParamError, Params
+from gear_vib_node.signals import parse_label
 
 ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
 META_NAME = "gear_vib_node"
@@ -135,11 +136,7 @@ def _array_message(topic: str, time_ns: int, data: bytes) -> ArrayMessage:
     if len(dims) != 2:
         raise RecordingError(f"{topic}: expected 2 dims, got {len(dims)}")
     (rows_label, rows, _), (cols_label, ncols, _) = dims
-    names, units = [], []
-    for part in cols_label.split(","):
-        name, _, unit = part.partition("[")
-        names.append(name)
-        units.append(unit.rstrip("]"))
+    names, units = (list(x) for x in zip(*parse_label(cols_label), strict=True))
     return ArrayMessage(topic, time_ns, names, units, rows_label,
                         values.reshape(rows, ncols))
 
