@@ -1010,7 +1010,8 @@ def plot_fault_stiffness(report: Any, out_png: str | Path, title: str | None = N
     ax.set_ylim(bottom=0.0)
     ax.set_ylabel(r"mesh stiffness ($10^8$ N/m)")
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=2,
+               fontsize=8)
     drop = 100.0 * (report.healthy - report.potential_energy) / report.healthy
     below.plot(angle, drop, color="C3", lw=1.0)
     at = f["pinion_angle_deg"] if report.over == "pinion" else f["gear_angle_deg"]
@@ -1042,7 +1043,8 @@ def plot_fault_stiffness_grid(reports: Mapping[str, Any], out_png: str | Path,
         ax.set_ylim(bottom=0.0)
         ax.text(0.01, 0.06, name, transform=ax.transAxes, fontsize=8)
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="lower right", fontsize=7, ncols=2)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=2,
+               fontsize=8)
     axes[n // 2].set_ylabel(r"mesh stiffness ($10^8$ N/m)")
     axes[-1].set_xlabel("pinion angle (deg from the entry of its tooth 0)")
     axes[-1].set_xlim(0.0, 360.0)
@@ -1067,7 +1069,7 @@ def plot_order_comparison(spectra: Mapping[str, tuple[np.ndarray, np.ndarray]],
     ax.set_xlabel(f"pinion order (cycles per revolution; the mesh at {mesh_order})")
     ax.set_ylabel(f"amplitude of {y_label}")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    fig.legend(loc="outside lower center", ncols=len(spectra), fontsize=8)
     ax.set_title("Order spectrum around the mesh: sidebands z1 +- k of a cracked tooth",
                  fontsize=10)
     return _save(fig, out_png)
@@ -1090,7 +1092,8 @@ def plot_revolution_comparison(averages: Mapping[str, np.ndarray], mesh_order: i
     below.set_xlim(0.0, 360.0)
     for a in (ax, below):
         a.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center",
+               ncols=len(averages), fontsize=8)
     ax.set_title("One pinion revolution, resampled on its angle and averaged: the cracked "
                  "tooth's event", fontsize=10)
     return _save(fig, out_png)

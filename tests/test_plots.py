@@ -217,3 +217,49 @@ def test_plot_warnings_reach_the_user_as_one_line(npz_file, tmp_path):
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("gear-vib: warning: run.npz starts")
     assert "UserWarning" not in res.stderr and ".py:" not in res.stderr
+
+
+def test_no_legend_covers_data(tmp_path, npz_file, monkeypatch):
+    """Every figure with a legend keeps it outside every axes (issue 8: legends do not
+    cover data): drawn, its box meets no axes' box."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from gear_vib_node.analysis.stiffness import stiffness_report
+    from gear_vib_node.params import Params
+
+    figures = []
+    real_save = plots._save
+
+    def keep(fig, out_png):
+        figures.append(fig)
+        return real_save(fig, out_png)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    plot_file(HEALTHY, "time", tmp_path, channels=["acc_y1", "mesh_force"])
+    plot_file(write_sweep(tmp_path, "two", two_d=True), "all", tmp_path)
+    pe = Params.resolve(overrides={"mesh.stiffness_model": "potential_energy"})
+    plots.plot_stiffness(stiffness_report(pe, 20), tmp_path / "k.png")
+    cracked = stiffness_report(pe.updated({"fault.crack_depth_mm": 1.0}), 20)
+    plots.plot_stiffness(cracked, tmp_path / "kf.png")
+    plots.plot_fault_stiffness_grid({"crack": cracked}, tmp_path / "grid.png")
+    x = np.sin(np.linspace(0, 40 * np.pi, 4000))
+    angle = np.linspace(0, 8 * np.pi, 4000)
+    from gear_vib_node import indicators as ind
+
+    plots.plot_order_comparison({"a": ind.order_spectrum(x, angle)}, 10, tmp_path / "o.png",
+                                "x")
+    plots.plot_revolution_comparison({"a": ind.synchronous_average(x, angle, 400)}, 10,
+                                     tmp_path / "r.png", "x")
+    checked = 0
+    for fig in figures:
+        renderer = FigureCanvasAgg(fig).get_renderer()
+        fig.draw(renderer)
+        legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+        for legend in legends:
+            box = legend.get_window_extent(renderer)
+            for ax in fig.axes:
+                if ax.get_label() == "<colorbar>":
+                    continue
+                assert not box.overlaps(ax.get_window_extent(renderer)), fig
+            checked += 1
+    assert checked >= 6
