@@ -110,7 +110,8 @@ class Simulation:
         self._load = np.zeros((3, 0))  # the load profile in force (none: constant)
         self._noise = RandomLoad.of(params)
         self._changes: list[tuple[int, np.ndarray]] = []  # condition rows since a chunk began
-        self.params = self._base = self._at_start(params)
+        self._base = params  # the set given from outside; updates are diffed against it
+        self.params = self._at_start(params)
         if _packed is None:
             check_modes(self.params)
         self.max_step = float(params["solver.max_step_s"])

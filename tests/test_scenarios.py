@@ -345,3 +345,18 @@ def test_a_sweep_runs_its_points_through_the_scenario(tmp_path):
     path.write_text("steps:\n  - at: 0.0\n    set: {surface.ra_um: 0.5}\n")
     with pytest.raises(UserError, match="scenario"):
         run_sweep(params, axes, out, 10, 8, workers=0)
+
+
+def test_a_live_change_keeps_what_the_scenario_set(tmp_path):
+    """The node's parameters do not hold the scenario's values: a live change of one key
+    (a fault) applies that key alone, and the scenario's speed stays."""
+    path = _write(tmp_path, "steps:\n  - at: 0.0\n    set: {operating.speed_rpm: 600}\n"
+                            "  - at: 0.05\n    set: {surface.ra_um: 0.3}\n")
+    given = _params(scenario__file=str(path))
+    sim = Simulation(given)
+    sim.run_for(0.1)
+    sim.update(given.updated({"fault.pinion_eccentricity_um": 5.0}))
+    c = sim.run_for(0.05)
+    assert sim.params["operating.speed_rpm"] == 600.0 and sim.params["surface.ra_um"] == 0.3
+    assert c.params["fault.pinion_eccentricity_um"] == 5.0
+    assert np.allclose(c.channel("speed_pinion"), 600.0 * 2 * math.pi / 60)
