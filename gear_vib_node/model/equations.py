@@ -162,6 +162,16 @@ def support_stiffness_xy(params: Params) -> float:
     return series(params["supports.bearing_stiffness"], params["supports.shaft_stiffness_xy"])
 
 
+
+def support_constants(params: Params) -> tuple[np.ndarray, np.ndarray]:
+    """The supports as springs and dampers: stiffness (3,) per direction x, y, z (N/m, the
+    same for both bodies) and damping (2, 3) per body (pinion, gear) and direction
+    (N*s/m), c = 2 xi_s sqrt(m k)."""
+    k = np.array([support_stiffness_xy(params)] * 2 + [params["supports.axial_stiffness"]])
+    m = np.array([params["mass.pinion_kg"], params["mass.gear_kg"]])
+    c = 2.0 * params["supports.damping_ratio"] * np.sqrt(np.outer(m, k))
+    return k, c
+
 def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     """Params -> Packed arrays for the kernels (SI: m, rad, kg, N/m, N*s/m, s).
 
@@ -194,12 +204,10 @@ def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     j2 = params["mass.gear_inertia_kgmm2"] * 1e-6
     p[P.M1], p[P.M2], p[P.J1], p[P.J2] = m1, m2, j1, j2
     p[P.GEAR_MASS_EQ] = j2 / geo.r2b**2  # the gear's inertia as a mass on its base circle
-    kxy = support_stiffness_xy(params)
-    kz = params["supports.axial_stiffness"]
-    xi_s = params["supports.damping_ratio"]
-    p[P.KXY], p[P.KZ] = kxy, kz
-    p[P.CXY1], p[P.CZ1] = 2 * xi_s * math.sqrt(m1 * kxy), 2 * xi_s * math.sqrt(m1 * kz)
-    p[P.CXY2], p[P.CZ2] = 2 * xi_s * math.sqrt(m2 * kxy), 2 * xi_s * math.sqrt(m2 * kz)
+    k, c = support_constants(params)
+    p[P.KXY], p[P.KZ] = k[1], k[2]
+    p[P.CXY1], p[P.CZ1] = c[0, 1], c[0, 2]
+    p[P.CXY2], p[P.CZ2] = c[1, 1], c[1, 2]
     pe = params["mesh.stiffness_model"] == "potential_energy"
     p[P.PE] = 1.0 if pe else 0.0
     k_mean = mean_mesh_stiffness(params)
