@@ -48,6 +48,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_solver.py
+	$(BIN)/python bench/bench_measurement.py
 	$(NETNS) 'ip link set lo up && $(BIN)/python bench/bench_node.py && \
 		$(BIN)/python bench/bench_recording.py && exec $(BIN)/python bench/bench_sweep.py'
 

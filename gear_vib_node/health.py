@@ -6,8 +6,9 @@ so /diagnostics and the status line each see whole periods of their own.
 
 Levels: ERROR while the node was asked to record and is not recording (with the reason),
 or when the solver failed since the last report; WARN when chunks overran their deadline
-since the last report, or when the target factor is beyond what the machine computes
-(the stream then runs as fast as possible); OK otherwise.
+since the last report, when a sensor clipped since the last report (beyond its range or
+the ADC's), or when the target factor is beyond what the machine computes (the stream
+then runs as fast as possible); OK otherwise.
 """
 
 from __future__ import annotations
@@ -55,16 +56,30 @@ class Reporter:
         self.clock = clock
         self._mark = self._now()
 
-    def _now(self) -> tuple[float, float, int, int, int, int]:
+    def _now(self) -> tuple[float, float, int, int, int, int, int]:
         st = self.pipeline.stats
         return (self.clock(), self.pipeline.sim_time, st.chunks, st.overruns, st.saturated,
-                self.errors.count)
+                self.errors.count, sum(self._clipped().values()))
+
+    def _clipped(self) -> dict[str, int]:
+        """Samples clipped since the start, per sensor and where: ``<sensor>_sensor``
+        (beyond its range, at the internal rate) and ``<sensor>_adc`` (beyond the ADC's
+        range, at the sensor rate)."""
+        chain = self.pipeline.messages.sensors
+        if chain is None:
+            return {}
+        at_sensor, at_adc = chain.clipped_sensor.copy(), chain.clipped_adc.copy()
+        out = {f"{s.name}_sensor": int(n) for s, n in zip(chain.sensors, at_sensor,
+                                                           strict=True)}
+        out.update({f"{s.name}_adc": int(n) for s, n in zip(chain.sensors, at_adc,
+                                                           strict=True)})
+        return out
 
     def report(self) -> Report:
         """The figures since the last report, and a new mark."""
         now = self._now()
-        wall0, sim0, chunks0, over0, sat0, err0 = self._mark
-        wall, sim, chunks, over, sat, err = now
+        wall0, sim0, chunks0, over0, sat0, err0, clip0 = self._mark
+        wall, sim, chunks, over, sat, err, clip = now
         self._mark = now
         achieved = (sim - sim0) / (wall - wall0) if wall > wall0 else 0.0
         win = self.pipeline.stats.window(chunks0)
@@ -90,11 +105,15 @@ class Reporter:
             "errors": str(err),
             "last_error": self.errors.last,
         }
+        values.update({f"clipped_{where}": str(n) for where, n in self._clipped().items()})
         level, message = "OK", "streaming"
         if sat > sat0:
             level, message = "WARN", (f"target factor {target:g} is beyond what this "
                                       f"machine computes ({achieved:.2f}x): streaming as "
                                       "fast as possible")
+        if clip > clip0:
+            level, message = "WARN", (f"sensors clipped {clip - clip0} samples (beyond "
+                                      "sensor.range_g or daq.full_scale_range_v)")
         if over > over0:
             level, message = "WARN", "chunks overran their deadline"
         if err > err0:

@@ -12,7 +12,7 @@ rows: ``dim[0]`` label ``frequency``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -32,7 +32,7 @@ class TopicSpec:
 
     name: str
     type: str
-    kind: str  # samples | spectrum | condition | tacho | pulses | diagnostics | clock
+    kind: str  # samples | spectrum | condition | tacho | pulses | sensor | diagnostics | clock
     rate: str
     description: str
     channels: tuple[str, ...] = ()
@@ -53,6 +53,11 @@ class TopicSpec:
     def column_label(self) -> str:
         """dim[1] label: channel names with units."""
         return label(self.channels)
+
+    def with_channels(self, channels: list[str] | tuple[str, ...]) -> TopicSpec:
+        """The same topic carrying these channels (the sensor topic's columns follow
+        sensor.locations and sensor.output)."""
+        return replace(self, channels=tuple(channels))
 
 
 @cache

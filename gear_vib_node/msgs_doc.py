@@ -32,7 +32,8 @@ def _channel_rows(channels: tuple[str, ...], kind: str) -> list[str]:
 
 
 def _example(spec) -> list[str]:
-    rows = {"samples": _CHUNK_ROWS, "tacho": _CHUNK_ROWS, "condition": 1, "pulses": 1}.get(
+    rows = {"samples": _CHUNK_ROWS, "tacho": _CHUNK_ROWS, "condition": 1, "pulses": 1,
+            "sensor": _CHUNK_ROWS // SCHEMA["sensor.decimation"].default}.get(
         spec.kind, SCHEMA["spectrum.length"].default // 2 + 1)
     d0, d1 = layout_dims(spec, rows)
     first = ", ".join(f"{c}[0]" for c in spec.channels[:3])

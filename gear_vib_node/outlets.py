@@ -21,6 +21,7 @@ import numpy as np
 
 from gear_vib_node.errors import UserError
 from gear_vib_node.layouts import load_topics
+from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.measurement.tacho import TACHO_CHANNELS, Tacho
 from gear_vib_node.params import Params
 from gear_vib_node.runmeta import RunMeta
@@ -50,9 +51,11 @@ class NpzOutlet:
     ``params_json`` (the resolved parameters), ``version``, ``model_kind``,
     ``sample_rate_hz``, ``start_time_ns``, ``scenario`` (its YAML, empty without), the
     tachometers' ``tacho_pinion`` and ``tacho_gear`` (V, per sample) and their pulses
-    ``pulse_t``, ``pulse_shaft``, ``pulse_index`` (tacho.py), and the ground truth:
-    ``condition_<name>`` for every channel of the condition topic, a row at each chunk's
-    start and at each change (``condition_t`` when).
+    ``pulse_t``, ``pulse_shaft``, ``pulse_index`` (tacho.py), the sensor topic's columns
+    as ``sensor_t`` and ``sensor_<column>`` (measurement/chain.py; at the sensor rate,
+    ending the chain's delay before the model's channels; none without sensors), and the
+    ground truth: ``condition_<name>`` for every channel of the condition topic, a row at
+    each chunk's start and at each change (``condition_t`` when).
 
     Each channel goes to its own temporary raw file as chunks arrive (constant memory);
     ``close`` writes the archive (uncompressed, zip64) next to the target as
@@ -69,6 +72,9 @@ class NpzOutlet:
         self._pulses = 0
         self._condition: list[np.ndarray] = []
         self._tacho: Tacho | None = None
+        self._sensors: SensorChain | None = None
+        self._sensor_files: list[IO[bytes]] = []
+        self._sensor_rows = 0
 
     def open(self, meta: RunMeta) -> None:
         """Create the temporary channel files beside the target."""
@@ -77,7 +83,14 @@ class NpzOutlet:
         self._files = [open(self._dir / f"{name}.raw", "wb")  # noqa: SIM115 - closed in close
                        for name in (*CHANNELS, *TACHO_CHANNELS, "pulses")]
         self._meta = meta
-        self._tacho = Tacho.of(Params.from_json(meta.params_json))
+        params = Params.from_json(meta.params_json)
+        self._tacho = Tacho.of(params)
+        self._sensors = SensorChain.of(params)
+        self._sensor_files = [open(self._dir / f"sensor_{name}.raw", "wb")  # noqa: SIM115
+                              for name in self._sensor_names()]
+
+    def _sensor_names(self) -> list[str]:
+        return self._sensors.names if self._sensors is not None else []
 
     def write(self, chunk: Chunk) -> None:
         """Append the chunk's samples to every channel file."""
@@ -90,6 +103,11 @@ class NpzOutlet:
         self._pulses += pulses.shape[0]
         self._rows += len(chunk)
         self._condition.append(chunk.condition_rows())  # a row or a few per chunk
+        if self._sensors is not None:
+            rows = self._sensors.process(chunk.first_index, chunk.states, chunk.values).table
+            for i, fh in enumerate(self._sensor_files):
+                fh.write(np.ascontiguousarray(rows[:, i], dtype="<f8").tobytes())
+            self._sensor_rows += rows.shape[0]
 
     def close(self) -> None:
         """Build the archive and move it into place."""
@@ -97,11 +115,13 @@ class NpzOutlet:
             return
         tmp = self.path.with_name(self.path.name + ".part")
         try:
-            for fh in self._files:
+            for fh in (*self._files, *self._sensor_files):
                 fh.close()
             with zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
                 for name in (*CHANNELS, *TACHO_CHANNELS):
                     self._add_channel(zf, name)
+                for name in self._sensor_names():
+                    self._add_channel(zf, f"sensor_{name}", self._sensor_rows)
                 pulses = np.fromfile(self._dir / "pulses.raw", dtype="<f8").reshape(-1, 3)
                 for i, name in enumerate(("pulse_t", "pulse_shaft", "pulse_index")):
                     _add_array(zf, name, np.ascontiguousarray(pulses[:, i]))
@@ -121,8 +141,9 @@ class NpzOutlet:
                 "model_kind": m.model_kind, "sample_rate_hz": m.sample_rate_hz,
                 "start_time_ns": m.start_ns, "scenario": m.scenario}
 
-    def _add_channel(self, zf: zipfile.ZipFile, name: str) -> None:
-        header = {"descr": "<f8", "fortran_order": False, "shape": (self._rows,)}
+    def _add_channel(self, zf: zipfile.ZipFile, name: str, rows: int | None = None) -> None:
+        header = {"descr": "<f8", "fortran_order": False,
+                  "shape": (self._rows if rows is None else rows,)}
         with zf.open(f"{name}.npy", "w", force_zip64=True) as out, \
                 open(self._dir / f"{name}.raw", "rb") as raw:
             np.lib.format.write_array_header_2_0(out, header)
@@ -130,7 +151,7 @@ class NpzOutlet:
 
     def abort(self) -> None:
         """Leave nothing behind."""
-        for fh in self._files:
+        for fh in (*self._files, *self._sensor_files):
             fh.close()
         self._cleanup()
 
@@ -140,6 +161,7 @@ class NpzOutlet:
         self._dir, self._files, self._meta = None, [], None
         self._condition = []
         self._pulses = 0
+        self._sensor_files, self._sensor_rows = [], 0
 
 
 def _add_array(zf: zipfile.ZipFile, name: str, value: np.ndarray) -> None:

@@ -88,12 +88,12 @@ class Param:
 
     def check(self, value: Any) -> None:
         """Raise ParamError unless the (already coerced) value lies in range."""
-        if self.choices and value not in self.choices:
-            raise ParamError(f"{self.key}: {shorten(value)} is not allowed; "
-                             f"{self.range_text()}")
         if self.type == "str_list":
             self._check_strings(value)
             return
+        if self.choices and value not in self.choices:
+            raise ParamError(f"{self.key}: {shorten(value)} is not allowed; "
+                             f"{self.range_text()}")
         values = value if self.type == "float_list" else [value]
         if self.type in ("bool", "str"):
             return
@@ -210,6 +210,7 @@ QOS_DEFAULTS = {
     "rotation": ("best_effort", 10),
     "tacho": ("best_effort", 10),
     "tacho_pulses": ("reliable", 10),
+    "sensor": ("best_effort", 10),
     "condition": ("reliable", 10),
     "spectrum": ("reliable", 5),
     "diagnostics": ("reliable", 10),
@@ -229,6 +230,74 @@ def _qos_params() -> list[Param]:
 
 GEARS = ("pinion", "gear")
 
+
+
+SENSOR_LOCATIONS = ("pinion_bearing", "gear_bearing", "pinion", "gear")
+SENSOR_PLACES = tuple(f"{loc}.{axis}" for loc in SENSOR_LOCATIONS for axis in "xyz")
+# per-sensor keys: one value for every sensor, or one per entry of sensor.locations
+SENSOR_LISTS = ("sensor.sensitivity_mv_per_g", "sensor.range_g",
+                "sensor.mounted_resonance_hz", "sensor.highpass_hz",
+                "sensor.noise_ug_per_rthz")
+HOUSING_LISTS = ("housing.mode_hz", "housing.mode_damping", "housing.mode_gain")
+
+
+def _measurement_params() -> list[Param]:
+    """The measurement chain (measurement/, docs/MEASUREMENT.md): housing, sensors, DAQ.
+    None of it reaches the model; none of it is live (a sensor is not rewired while it
+    records)."""
+    each = " One value for every sensor, or one per entry of sensor.locations."
+    return [
+        _p("sensor.locations", "str_list", ["pinion_bearing.y", "gear_bearing.y"], "-",
+           "Accelerometers, as location.direction: on a bearing of the housing "
+           "(pinion_bearing, gear_bearing: driven through the housing's modes) or on a "
+           "body (pinion, gear: its acceleration, as the acc_ channels); direction x, y or "
+           "z. Empty: no sensor topic.", choices=SENSOR_PLACES),
+        _p("sensor.decimation", "int", 2, "-",
+           "The chain runs at output.sample_rate_hz and the DAQ keeps every D-th sample "
+           "after its anti-alias filter: the sensor rate is output.sample_rate_hz / D "
+           "(25.6 kHz at the defaults; 51.2 kHz: output.sample_rate_hz 102400).", lo=2,
+           hi=64),
+        _p("sensor.output", "str", "acceleration", "-",
+           "What the sensor topic carries per sensor: acceleration (m/s^2, from the ADC's "
+           "codes), volts (the ADC's input), or both.",
+           choices=("acceleration", "volts", "both")),
+        _p("sensor.sensitivity_mv_per_g", "float_list", [100.0], "mV/g",
+           "Sensitivity of the accelerometer (g = 9.80665 m/s^2)." + each, lo=0.0, hi=1e5,
+           lo_open=True),
+        _p("sensor.range_g", "float_list", [50.0], "g",
+           "Measuring range: the sensor's output saturates beyond +-range (the samples are "
+           "counted as clipped)." + each, lo=0.0, hi=1e5, lo_open=True),
+        _p("sensor.mounted_resonance_hz", "float_list", [28000.0], "Hz",
+           "Mounted resonance of the accelerometer (a second-order low-pass, damping ratio "
+           "0.03; stud mounts 20-35 kHz, magnets 5-12 kHz); 0 = an ideal sensor." + each,
+           lo=0.0, hi=1e6),
+        _p("sensor.highpass_hz", "float_list", [0.5], "Hz",
+           "Corner of the IEPE coupling high-pass (first order); 0 = DC coupled." + each,
+           lo=0.0, hi=1000.0),
+        _p("sensor.noise_ug_per_rthz", "float_list", [5.0], "ug/sqrt(Hz)",
+           "Noise density of the sensor, referred to acceleration, white (one-sided)."
+           + each, lo=0.0, hi=1e6),
+        _p("sensor.seed", "int", 0, "-",
+           "Seed of the sensors' noise (a counter-based draw per sensor and block of "
+           "samples: the same however the run is cut; two sensors never share a stream).",
+           lo=0, hi=2**31 - 1),
+        _p("housing.mode_hz", "float_list", [1450.0, 3300.0, 6800.0], "Hz",
+           "Frequencies of the housing's modes (a small gearbox casing: a panel mode, a "
+           "shell mode and a bearing-seat mode).", lo=0.0, hi=1e6, lo_open=True),
+        _p("housing.mode_damping", "float_list", [0.03, 0.02, 0.025], "-",
+           "Damping ratio of each mode, in the order of housing.mode_hz.", lo=0.0, hi=1.0,
+           lo_open=True, hi_open=True),
+        _p("housing.mode_gain", "float_list", [2.0, 5.0, 3.0], "(m/s^2)/N",
+           "Accelerance of each mode alone at its frequency (bearing force to housing "
+           "acceleration), in the order of housing.mode_hz.", lo=0.0, hi=1e4, lo_open=True),
+        _p("housing.coupling", "float", 0.3, "-",
+           "Share of the other bearing's force that reaches a sensor on a bearing through "
+           "the casing.", lo=0.0, hi=1.0),
+        _p("daq.bits", "int", 24, "-", "Resolution of the DAQ's ADC.", lo=8, hi=32),
+        _p("daq.full_scale_range_v", "float", 10.0, "V",
+           "Input range of the ADC, from -range/2 to +range/2 (one code: range / 2^bits); "
+           "beyond it the codes clip (counted).", lo=0.0, hi=1000.0, lo_open=True),
+    ]
 
 def _fault_params() -> list[Param]:
     """The fault keys (model/faults.py, docs/FAULTS.md): every severity's zero is the
@@ -455,6 +524,7 @@ SCHEMA: dict[str, Param] = {
         _p("friction.mu_max", "float", 0.2, "-", "Upper clamp on the friction coefficient.",
            lo=0.0, hi=1.0),
         *_fault_params(),
+        *_measurement_params(),
         # --- scenario and tachometer ------------------------------------------------
         _p("scenario.file", "str", "", "-",
            "A scenario (YAML timeline of live changes at simulated times, scenario.py, "
@@ -713,6 +783,7 @@ class Params:
             )
         _check_record_topics(v["record.topics"])
         _check_faults(v)
+        _check_measurement(v)
         if 0.0 < v["node.status_period_s"] < 0.1:
             raise ParamError(f"node.status_period_s: {v['node.status_period_s']:g} s is out of "
                              "range; allowed 0 (no status line) or [0.1, 3600] s")
@@ -767,6 +838,24 @@ TOOTH_FAULTS = {"crack": "fault.crack_depth_mm", "spall": "fault.spall_depth_um"
                 "pitting": "fault.pitting_area", "breakage": "fault.tip_loss_mm",
                 "wear": "fault.wear_depth_um"}  # kind -> its severity (breakage: or missing)
 
+
+
+def _check_measurement(v: Mapping[str, Any]) -> None:
+    """Per-sensor lists fit the sensors; the housing's lists fit each other."""
+    places = v["sensor.locations"]
+    twice = sorted({p for p in places if places.count(p) > 1})
+    if twice:
+        raise ParamError(f"sensor.locations: {', '.join(twice)} given twice; each sensor "
+                         "needs its own place")
+    for key in SENSOR_LISTS:
+        if len(v[key]) not in (1, len(places)) and places:
+            raise ParamError(f"{key}: {len(v[key])} values for {len(places)} sensors; "
+                             f"allowed one value, or one per entry of sensor.locations")
+    sizes = {key: len(v[key]) for key in HOUSING_LISTS}
+    if len(set(sizes.values())) != 1 or not sizes["housing.mode_hz"]:
+        raise ParamError("housing.mode_hz, housing.mode_damping, housing.mode_gain: "
+                         f"{', '.join(str(n) for n in sizes.values())} values; allowed one "
+                         "value per mode in each, at least one mode")
 
 def _check_faults(v: Mapping[str, Any]) -> None:
     """Tooth faults need the tooth-resolved stiffness; their teeth must exist."""

@@ -10,6 +10,7 @@ import numpy as np
 # each source's tag, the top byte of the key's second word
 PITS = 1  # model/faults.py: the pits of one tooth
 RANDOM_LOAD = 2  # profiles.py: one block of the random load
+SENSOR_NOISE = 3  # measurement/sensor.py: one block of one sensor's noise
 INDEX_BITS = 56
 
 

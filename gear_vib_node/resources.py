@@ -68,18 +68,27 @@ def mcap_bytes_per_sample() -> int:
     return 8 * sum(len(s.channels) for s in load_topics().values() if s.kind == "samples")
 
 
+def sensor_columns(params: Params) -> int:
+    """Columns of the sensor topic (its time column included; 0 without sensors)."""
+    sensors = len(params["sensor.locations"])
+    per = 2 if params["sensor.output"] == "both" else 1
+    return 1 + per * sensors if sensors else 0
+
+
 def estimate(params: Params, duration_s: float, kind: str) -> Estimate:
     """The needs of ``duration_s`` seconds of output into an ``npz`` or ``mcap`` file."""
     fs = float(params["output.sample_rate_hz"])
     n = int(round(duration_s * fs))
+    sensor_bytes = 8 * sensor_columns(params) * n / params["sensor.decimation"]
     if kind == "npz":
-        file_bytes = 8 * len(CHANNELS) * n
+        file_bytes = int(8 * len(CHANNELS) * n + sensor_bytes)
         peak = 2 * file_bytes
     else:
         spectra = n / (params.samples_per_chunk * params["spectrum.every_chunks"])
         spec_doubles = (params["spectrum.length"] // 2 + 1) * len(load_topics()["spectrum"]
                                                                 .channels)
-        file_bytes = int(mcap_bytes_per_sample() * n + 8 * spec_doubles * spectra)
+        file_bytes = int(mcap_bytes_per_sample() * n + 8 * spec_doubles * spectra
+                         + sensor_bytes)
         peak = file_bytes
     chunk = params.samples_per_chunk
     memory = 8 * chunk * (_STATE_DOUBLES + len(CHANNELS)) * _COPIES_IN_FLIGHT

@@ -121,16 +121,39 @@ PULSES: dict[str, Channel] = {
 }
 
 
+def _sensor_channels() -> dict[str, Channel]:
+    """The sensor topic's columns: t, then per accelerometer (measurement/chain.py) its
+    reading in m/s^2 (named after its place, pinion_bearing_y) and in volts (_v)."""
+    from gear_vib_node.params import SENSOR_PLACES
+
+    out = {"t": Channel("t", "s", "simulation time of the sensor sample: every "
+                        "sensor.decimation-th output sample, k / output.sample_rate_hz")}
+    for place in SENSOR_PLACES:
+        location, axis = place.split(".")
+        name = place.replace(".", "_")
+        where = (f"on the housing at the {location.replace('_', ' ')}" if "bearing" in
+                 location else f"on the {location} itself")
+        out[name] = Channel(name, "m/s^2", f"accelerometer {where}, along {axis}: the ADC's "
+                            "reading over the sensitivity")
+        out[f"{name}_v"] = Channel(f"{name}_v", "V", f"accelerometer {where}, along {axis}: "
+                                   "the voltage the ADC quantised")
+    return out
+
+
+SENSOR: dict[str, Channel] = _sensor_channels()
+
+
 def vocabulary(kind: str) -> dict[str, Channel]:
     """The channels a topic of this msgs_doc kind may carry."""
-    return {"condition": CONDITION, "tacho": TACHO, "pulses": PULSES}.get(kind, CHANNELS)
+    return {"condition": CONDITION, "tacho": TACHO, "pulses": PULSES, "sensor": SENSOR
+            }.get(kind, CHANNELS)
 
 
 def unit(name: str) -> str:
     """The unit of a channel (``frequency`` is the spectra's bin column, in Hz)."""
     if name == "frequency":
         return "Hz"
-    for vocab in (CHANNELS, CONDITION, TACHO, PULSES):
+    for vocab in (CHANNELS, CONDITION, TACHO, PULSES, SENSOR):
         if name in vocab:
             return vocab[name].unit
     raise KeyError(name)

@@ -43,7 +43,8 @@ from gear_vib_node.solver import (
 FIRST_STEP_S = 1e-6  # the first trial step of a fresh start (s); the controller adapts it
 # parameters that never reach the model: a live change of them leaves the solver alone
 NOT_MODEL_KEYS = ("realtime.", "node.", "record.", "qos.", "diagnostics.", "spectrum.",
-                  "operating.speed_ramp_rpm_per_s", "scenario.", "tacho.")
+                  "operating.speed_ramp_rpm_per_s", "scenario.", "tacho.", "sensor.",
+                  "housing.", "daq.")
 SPEED, TORQUE = "operating.speed_rpm", "operating.pinion_torque"
 RPM = 60.0 / (2.0 * math.pi)  # rpm per rad/s
 

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from gear_vib_node.layouts import TopicSpec, column_indices, layout_dims, load_topics
+from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.measurement.tacho import Tacho
 from gear_vib_node.pacing import Pacer, PacingStats
 from gear_vib_node.params import ParamError, Params
@@ -69,10 +70,13 @@ class StreamMessages:
         self._every = int(params["spectrum.every_chunks"])
         self._chunks = 0
         self.tacho = Tacho.of(params)
+        self.sensors = SensorChain.of(params)
+        self._sensor_spec = (self.topics["sensor"].with_channels(self.sensors.names)
+                             if self.sensors is not None else None)
 
     def chunk(self, chunk: Chunk) -> list[Serialized]:
-        """Every sample stream of one chunk, its tachometer and ground truth, and the
-        spectrum when one is due."""
+        """Every sample stream of one chunk, its tachometer, the sensor samples it
+        completes, its ground truth, and the spectrum when one is due."""
         table = chunk.table()
         t0 = time_ns(float(chunk.t[0]), self.start_ns)
         out = [Serialized(name, MULTIARRAY_TYPE, array_bytes(self.topics[name],
@@ -86,6 +90,12 @@ class StreamMessages:
         if pulses.size:  # no empty tables: readers disagree on an empty array's padding
             out.append(Serialized("tacho_pulses", MULTIARRAY_TYPE,
                                   array_bytes(self.topics["tacho_pulses"], pulses), t0))
+        if self.sensors is not None:
+            rows = self.sensors.process(chunk.first_index, chunk.states, chunk.values).table
+            if rows.size:  # the first chunks of a run may not complete a sensor sample
+                out.append(Serialized("sensor", MULTIARRAY_TYPE,
+                                      array_bytes(self._sensor_spec, rows),
+                                      time_ns(float(rows[0, 0]), self.start_ns)))
         if chunk.params is not None:
             out.append(Serialized("condition", MULTIARRAY_TYPE,
                                   array_bytes(self.topics["condition"],

@@ -69,6 +69,22 @@ topics:
       The exact time of every rising edge of the tachometers, found between the samples:
       the speed from two of them is the model's to rounding, and order tracking may use
       them instead of the angle channels.
+  sensor:
+    type: std_msgs/msg/Float64MultiArray
+    kind: sensor
+    rate: >-
+      one message per chunk that completes a sensor sample, at the sensor rate
+      (output.sample_rate_hz / sensor.decimation: 25.6 kHz, 1280 rows per default chunk)
+    channels: [t, pinion_bearing_y, gear_bearing_y]
+    description: >-
+      What a DAQ records from accelerometers on the gearbox (measurement/,
+      docs/MEASUREMENT.md): the bearings' forces through the housing's modes (or a body's
+      acceleration), the sensor's resonance, IEPE high-pass, range and noise, the
+      anti-alias filter and the ADC. The columns are t, then one per entry of
+      sensor.locations (location_direction, in m/s^2; with sensor.output volts or both,
+      location_direction_v in V); the defaults are listed here. The filter's delay is
+      removed: a row is aligned with the model's channels at the same t, and the stream
+      runs about 1.1 ms behind the model. No topic when sensor.locations is empty.
   condition:
     type: std_msgs/msg/Float64MultiArray
     kind: condition
@@ -103,8 +119,8 @@ topics:
     rate: diagnostics.period_s (1 Hz by default)
     description: >-
       One DiagnosticStatus named "gear_vib_node: simulation" (hardware_id the node name):
-      level OK; WARN when chunks overran their deadline in the last period, or when the
-      target factor is beyond what the machine computes (the stream then runs as fast as
+      level OK; WARN when chunks overran their deadline in the last period, when a
+      sensor clipped in the last period, or when the target factor is beyond what the machine computes (the stream then runs as fast as
       possible); ERROR when the solver failed in the last period, and for as long as the
       node was asked to record and is not recording (the message says why).
     keys:
@@ -125,6 +141,8 @@ topics:
       recording_detail: the recording's target, or why it is not recording
       errors: errors since start (solver failures; rejected updates are not errors)
       last_error: the last error's message, or empty
+      clipped_<sensor>_sensor: per sensor of the sensor topic (e.g. clipped_pinion_bearing_y_sensor), samples since start beyond its range (sensor.range_g), at the chain's internal rate
+      clipped_<sensor>_adc: per sensor, sensor samples since start beyond the ADC's range (daq.full_scale_range_v)
   /clock:
     type: rosgraph_msgs/msg/Clock
     kind: clock

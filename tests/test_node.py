@@ -55,7 +55,7 @@ def test_every_topic_matches_msgs_doc(listener):
         for name, spec in specs.items():
             msgs = listener.wait_for(node.topic(name), 2, timeout=40)
             msg = msgs[-1]
-            if spec.kind in ("samples", "spectrum"):
+            if spec.kind in ("samples", "spectrum", "sensor"):
                 check_layout(spec, _dims(msg), len(msg.data), msg.layout.data_offset)
                 cols, data = table(msg)
                 assert cols == list(spec.channels)
@@ -63,7 +63,10 @@ def test_every_topic_matches_msgs_doc(listener):
             elif spec.kind == "diagnostics":
                 ours = [s for m in msgs for s in m.status if s.hardware_id == node.node_name]
                 assert ours, "no diagnostics from our node"
-                assert [kv.key for kv in ours[-1].values] == [k for k, _ in spec.keys]
+                sensors = [c for c in specs["sensor"].channels if c != "t"]
+                documented = [k.replace("<sensor>", s) for k, _ in spec.keys
+                              for s in (sensors if "<sensor>" in k else [""])]
+                assert [kv.key for kv in ours[-1].values] == documented
             elif spec.kind == "clock":
                 # on the recording epoch: the stream's wall-clock start plus simulated time
                 ns = [m.clock.sec * 10**9 + m.clock.nanosec for m in msgs]

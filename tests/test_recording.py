@@ -81,7 +81,7 @@ def test_offline_recording_is_read_alike_by_independent_readers(offline):
     rec = load(offline)
     from gear_vib_node.layouts import sample_topics
 
-    assert set(rec.topics) == {"/" + s.name for s in sample_topics()} | {"/tacho"}
+    assert set(rec.topics) == {"/" + s.name for s in sample_topics()} | {"/tacho", "/sensor"}
     assert set(rec.pulses) == {"t", "shaft", "pulse"}
     assert "/rotation" in rec.topics
     assert rec.topics["/dte"]["t"].size == int(0.3 * FS)
@@ -122,11 +122,12 @@ def test_mcap_and_npz_give_identical_arrays(tmp_path):
     rec = load(tmp_path / "x.mcap")
     npz = np.load(tmp_path / "x.npz")
     n = 0
-    for cols in rec.topics.values():
+    for topic, cols in rec.topics.items():
+        prefix = "sensor_" if topic == "/sensor" else ""  # its own rate and time column
         for name, arr in cols.items():
-            assert np.array_equal(arr, npz[name]), name
+            assert np.array_equal(arr, npz[prefix + name]), name
             n += 1
-    assert n >= 20
+    assert n >= 23 and rec.topics["/sensor"]["t"].size > 0
     for name, arr in rec.condition.items():
         assert np.array_equal(arr, npz[f"condition_{name}"]), name
     assert rec.condition["speed_rpm"].tolist() == [1300.0] * 4

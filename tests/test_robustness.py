@@ -905,9 +905,10 @@ def test_start_time_sets_metadata_and_every_log_time(dated):
             n_samples += 1
     from gear_vib_node.layouts import sample_topics
 
-    # 6 chunks, each with one message per sample topic, the tachometer and the condition
-    # and a pulse table for each chunk with a pulse (1000 rpm: at 0.06, 0.12, 0.18, 0.24 s)
-    assert n_samples == 6 * (len(sample_topics()) + 2) and n_spectra == 1 and n_pulses == 4
+    # 6 chunks, each with one message per sample topic, the tachometer, the sensor (its
+    # first sample is stamped with its own time, checked above) and the condition, and a
+    # pulse table for each chunk with a pulse (1000 rpm: at 0.06, 0.12, 0.18, 0.24 s)
+    assert n_samples == 6 * (len(sample_topics()) + 3) and n_spectra == 1 and n_pulses == 4
 
 
 def test_info_shows_the_date_and_the_sample_span(dated):

@@ -98,7 +98,8 @@ class GearVibNode(Node):
         self._pubs = {
             name: self.create_publisher(_MSG_TYPES[spec.type], name,
                                         qos_profile(params, spec.qos_key))
-            for name, spec in self.topics.items() if spec.kind != "clock"}
+            for name, spec in self.topics.items() if spec.kind != "clock"
+            and (spec.kind != "sensor" or self.pipeline.messages.sensors is not None)}
         if params["node.publish_clock"]:
             self._pubs["/clock"] = self.create_publisher(ClockMsg, "/clock", QoSProfile(depth=1))
         self.recording: RecordingSession | None = None
