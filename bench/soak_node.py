@@ -4,8 +4,10 @@ The node runs in its own process (as `make run` starts it, recording every topic
 temporary bag that is removed at the end unless --keep); this process samples the node's
 resident memory (/proc/<pid>/status VmRSS) every --every seconds and reads /diagnostics.
 It prints a line per sample and, at the end:
-- RSS after the first minute and at the end, the largest growth after the first minute,
-  and the slope of a straight line through the samples after the first minute (kB/min);
+- RSS after the first minute and at the end; the growth after the first minute, as the
+  median of the last five minutes less the median of minutes 1 to 6 (a single sample
+  also counts the chunks in flight at that moment: their range is printed too); and the
+  slope of a straight line through the samples after the first minute (kB/min);
 - drift: simulated time minus wall time over the run (s), from the arrival times of the
   `dte` chunks at this subscriber (each chunk's end time against the wall clock);
 - overruns and saturated chunks, from /diagnostics;
@@ -146,9 +148,14 @@ def report(samples: list[tuple[float, int, float]], final: dict[str, str], out: 
     print("soak figures")
     if after.sum() >= 2:
         slope = np.polyfit(wall[after] / 60.0, rss[after] * 1024.0, 1)[0]
+        early = rss[after & (wall < 360.0)]  # minutes 1 to 6
+        late = rss[wall >= wall[-1] - 300.0]  # the last 5 minutes
         print(f"  RSS after 1 min {rss[after][0]:.1f} MB, at the end {rss[-1]:.1f} MB; "
-              f"largest growth after 1 min {rss[after].max() - rss[after][0]:+.2f} MB; "
-              f"slope {slope:+.1f} kB/min")
+              f"growth after 1 min (median of the last 5 min - median of min 1-6) "
+              f"{np.median(late) - np.median(early):+.2f} MB; slope {slope:+.1f} kB/min")
+        print(f"  samples after 1 min within [{rss[after].min():.1f}, {rss[after].max():.1f}] "
+              f"MB (largest above the first {rss[after].max() - rss[after][0]:+.2f} MB: a "
+              "sample counts the chunks in flight at that moment)")
     drift = np.array([s[2] for s in samples])
     if samples:
         print(f"  drift (simulated - wall, at the subscriber) over {wall[-1]:.0f} s: "
