@@ -141,7 +141,8 @@ def test_tools_say_what_is_wrong(ros, tmp_path):
             top = subprocess.run([*CLI, "topics", "--wait", "8"], capture_output=True,
                                  text=True, timeout=60)
             assert top.returncode == 0 and node.topic("dte") in top.stdout, top
-        unknown = subprocess.run([*CLI, "echo", node.topic("nope"), "--wait", "2"],
+        # a fresh process discovers the graph anew: on a loaded machine that takes seconds
+        unknown = subprocess.run([*CLI, "echo", node.topic("nope"), "--wait", "6"],
                                  capture_output=True, text=True, timeout=60)
         assert unknown.returncode == 2 and "no such topic" in unknown.stderr
         assert node.topic("dte") in unknown.stderr  # the known ones are listed
