@@ -38,7 +38,6 @@ from std_msgs.msg import Float64MultiArray
 
 from gear_vib_node.errors import UserError
 from gear_vib_node.health import Errors, Reporter
-from gear_vib_node.heap import keep_heap_steady
 from gear_vib_node.layouts import load_topics
 from gear_vib_node.model.feasibility import check as check_feasible
 from gear_vib_node.outlets import topic_qos
@@ -254,7 +253,6 @@ def run(overrides: dict[str, Any], ros_args: list[str], preset: str | None = Non
         files: Sequence[str] = ()) -> int:
     """Run the node until SIGINT or SIGTERM; returns the exit code (0 on a clean stop)."""
     check_ros_args(ros_args)
-    keep_heap_steady()  # a node runs for hours: its resident size must not creep
     try:
         rclpy.init(args=["gear_vib_node", *ros_args],
                    signal_handler_options=SignalHandlerOptions.NO)
