@@ -17,6 +17,7 @@ from gear_vib_node.measurement.acquisition import PASSBAND, Adc, Daq
 from gear_vib_node.measurement.filters import Sos, pad_sections
 from gear_vib_node.measurement.housing import AXES, Housing, drive_at
 from gear_vib_node.measurement.sensor import Accelerometer, G, sensor_sections
+from gear_vib_node.model.equations import N_STATE
 from gear_vib_node.model.jit import kernel
 from gear_vib_node.params import SENSOR_LISTS, Params
 from gear_vib_node.signals import OUTPUTS
@@ -69,6 +70,16 @@ class SensorChain:
     def of(cls, params: Params) -> SensorChain | None:
         """The chain of a parameter set; None without sensors."""
         return cls(params) if params["sensor.locations"] else None
+
+    @classmethod
+    def warm_up(cls, params: Params) -> None:
+        """Run a throw-away chain on rows at rest, so that its compiled kernels are loaded
+        (or compiled) before a stream starts, not in its first chunk."""
+        chain = cls.of(params)
+        if chain is None:
+            return
+        n = 2 * chain._daq[0].taps.size + 2 * chain.step
+        chain.process(0, np.zeros((n, N_STATE)), np.zeros((n, len(OUTPUTS))))
 
     def _names(self) -> list[str]:
         out = ["t"]

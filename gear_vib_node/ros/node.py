@@ -39,6 +39,7 @@ from std_msgs.msg import Float64MultiArray
 from gear_vib_node.errors import UserError
 from gear_vib_node.health import Errors, Reporter
 from gear_vib_node.layouts import load_topics
+from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.model.feasibility import check as check_feasible
 from gear_vib_node.outlets import topic_qos
 from gear_vib_node.params import ParamError, Params
@@ -76,9 +77,11 @@ def recording_target(path: str) -> Path:
 
 
 def warm_up(sim: Simulation) -> None:
-    """Compile the solver (or load it from numba's cache) on a throw-away copy, so that
-    the first chunk of the stream costs what every later one does."""
+    """Compile the solver and the sensor chain (or load them from numba's cache) on
+    throw-away copies, so that the first chunk of the stream costs what every later one
+    does."""
     sim.fork().run_samples(2)
+    SensorChain.warm_up(sim.params)
 
 
 class GearVibNode(Node):
