@@ -114,7 +114,7 @@ class SensorChain:
         zi = modes.state(drive_at(states[0], *drive))
         # at rest the housing does not move: its modes have no static response
         clipped = _bearing_sensor(states, *drive, modes.sos, zi, *sensor.sense_args(0.0),
-                                  out)
+                                  np.empty(out.size), out)
         return out, int(clipped)
 
     def process(self, first_index: int, states: np.ndarray, values: np.ndarray
@@ -151,13 +151,17 @@ def _per_sensor(values: list[float], n: int) -> list[float]:
 def _bearing_sensor(states: np.ndarray, own: int, other: int, k: float, c_own: float,
                     c_other: float, coupling: float, mode_sos: np.ndarray,
                     mode_zi: np.ndarray, sensor_sos: np.ndarray, sensor_zi: np.ndarray,
-                    range_ms2: float, volts_per_ms2: float, out: np.ndarray) -> int:
-    """Per state row: the support force, the housing's modes (summed), the sensor; the
-    volts into out, the count of clipped samples returned. The modes run four at a time
-    (``mode_sos`` padded with silent sections to a multiple of four), their states in
-    registers, so that their recursions overlap; each sample still sees the same
-    operations in the same order however the run is cut."""
+                    range_ms2: float, volts_per_ms2: float, drive: np.ndarray,
+                    out: np.ndarray) -> int:
+    """Per state row: the support force (into ``drive``), the housing's modes (summed
+    into out), the sensor (in place); the volts in out, the count of clipped samples
+    returned. Three passes, each short enough to keep its state in registers (one fused
+    loop ran slower); the modes four at a time (``mode_sos`` padded with silent
+    sections to a multiple of four), so that their recursions overlap. Each sample sees
+    the same operations in the same order however the run is cut."""
     n = states.shape[0]
+    for r in range(n):
+        drive[r] = drive_at(states[r], own, other, k, c_own, c_other, coupling)
     for g in range(0, mode_sos.shape[0], 4):
         s0, s1, s2, s3 = (mode_sos[g], mode_sos[g + 1], mode_sos[g + 2], mode_sos[g + 3])
         p0, q0 = mode_zi[g, 0], mode_zi[g, 1]
@@ -165,7 +169,7 @@ def _bearing_sensor(states: np.ndarray, own: int, other: int, k: float, c_own: f
         p2, q2 = mode_zi[g + 2, 0], mode_zi[g + 2, 1]
         p3, q3 = mode_zi[g + 3, 0], mode_zi[g + 3, 1]
         for r in range(n):
-            v = drive_at(states[r], own, other, k, c_own, c_other, coupling)
+            v = drive[r]
             y0 = s0[0] * v + p0
             y1 = s1[0] * v + p1
             y2 = s2[0] * v + p2
