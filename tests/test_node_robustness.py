@@ -179,3 +179,23 @@ def test_a_closed_pipe_ends_quietly(command):
                          shell=True, capture_output=True, text=True, timeout=60)
     assert res.returncode == 0 and res.stdout.strip()
     assert "Traceback" not in res.stderr and "BrokenPipe" not in res.stderr
+
+
+def test_startup_objects_are_frozen_out_of_the_collector():
+    """What is alive when the node starts streaming (modules, kernels, the model) is out
+    of the cyclic collector's reach, so no later collection walks it while holding the
+    GIL (a full walk took about 70 ms and made the node miss deadlines); what is made
+    afterwards is collected as before."""
+    import gc
+
+    from gear_vib_node.ros.node import freeze_startup_objects
+
+    before = [object()]  # a container alive at start-up
+    try:
+        frozen = freeze_startup_objects()
+        after = [object()]
+        tracked = {id(o) for o in gc.get_objects()}
+        assert frozen > 10_000 and gc.get_freeze_count() == frozen
+        assert id(before) not in tracked and id(after) in tracked
+    finally:
+        gc.unfreeze()

@@ -17,6 +17,7 @@ log times are the wall-clock start of the stream plus simulated time (msgs_doc's
 
 from __future__ import annotations
 
+import gc
 import signal
 import sys
 import time
@@ -74,6 +75,17 @@ def recording_target(path: str) -> Path:
     if p.suffix.lower() == ".mcap":
         return p
     return p / time.strftime("gear_vib_%Y%m%dT%H%M%SZ", time.gmtime())
+
+
+def freeze_startup_objects() -> int:
+    """Move every object alive after start-up (modules, compiled kernels, the model: some
+    150,000) out of the cyclic garbage collector's reach, and return how many. A full
+    collection of them holds the GIL for about 70 ms, which stopped the compute and
+    publish threads often enough to miss deadlines at factor 1 (a few overruns an hour);
+    what the stream allocates later is collected as before."""
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()
 
 
 def warm_up(sim: Simulation) -> None:
@@ -274,6 +286,7 @@ def run(overrides: dict[str, Any], ros_args: list[str], preset: str | None = Non
 
         signal.signal(signal.SIGINT, stop)
         signal.signal(signal.SIGTERM, stop)
+        freeze_startup_objects()
         node.start()
         print(f"[{node.get_name()}] streaming {', '.join(node.published)} at factor "
               f"{node.params['realtime.factor']:g}; Ctrl-C to stop", file=sys.stderr,
