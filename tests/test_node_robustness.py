@@ -184,8 +184,8 @@ def test_a_closed_pipe_ends_quietly(command):
 def test_startup_objects_are_frozen_out_of_the_collector():
     """What is alive when the node starts streaming (modules, kernels, the model) is out
     of the cyclic collector's reach, so no later collection walks it while holding the
-    GIL (a full walk took about 70 ms and made the node miss deadlines); what is made
-    afterwards is collected as before."""
+    GIL (a full walk takes about 70 ms of the 100 ms the node computes ahead); what is
+    made afterwards is collected as before."""
     import gc
 
     from gear_vib_node.ros.node import freeze_startup_objects

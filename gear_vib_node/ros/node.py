@@ -80,9 +80,9 @@ def recording_target(path: str) -> Path:
 def freeze_startup_objects() -> int:
     """Move every object alive after start-up (modules, compiled kernels, the model: some
     150,000) out of the cyclic garbage collector's reach, and return how many. A full
-    collection of them holds the GIL for about 70 ms, which stopped the compute and
-    publish threads often enough to miss deadlines at factor 1 (a few overruns an hour);
-    what the stream allocates later is collected as before."""
+    collection of them holds the GIL for about 70 ms, stopping the compute and publish
+    threads for most of the 100 ms the node computes ahead at the defaults; what the
+    stream allocates later is collected as before."""
     gc.collect()
     gc.freeze()
     return gc.get_freeze_count()
