@@ -2,9 +2,10 @@
 bits however the stream is cut, because every output is computed by the same operations
 in the same order from the same inputs.
 
-- ``Sos``: second-order sections in cascade or in parallel (compiled, sample by
-  sample), the state carried from chunk to chunk, started at rest at the first input
-  value (no start-up transient from a static load).
+- ``Sos``: second-order sections in cascade or in parallel and their state, carried
+  from chunk to chunk and started at rest at the first input value (no start-up
+  transient from a static load); the compiled passes that step them are the chain's
+  (chain.py, sensor.py), which read ``sos`` and ``state``.
 - ``FirDecimator``: a linear-phase low-pass FIR that keeps every D-th sample, centred
   (its delay compensated, as a DAQ's filter-delay removal does): output sample j is the
   filtered input at internal sample j D, so it needs L = (N - 1) / 2 samples after it and
@@ -29,20 +30,9 @@ class Sos:
         self.parallel = parallel
         self._zi: np.ndarray | None = None
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        """The output for the next samples x."""
-        x = np.ascontiguousarray(x, dtype=np.float64)
-        out = np.empty_like(x)
-        if x.size == 0:
-            return out
-        if self._zi is None:  # at rest at the first value: as if it had always been
-            self._zi = self._at_rest(x[0])
-        (_parallel if self.parallel else _cascade)(self.sos, self._zi, x, out)
-        return out
-
     def state(self, x0: float) -> np.ndarray:
-        """The state, for a compiled caller that steps the sections itself; at rest at x0
-        (the first input) if it has not started."""
+        """The state, for the compiled pass that steps the sections; at rest at x0 (the
+        first input) if it has not started."""
         if self._zi is None:
             self._zi = self._at_rest(x0)
         return self._zi
@@ -66,44 +56,6 @@ def pad_sections(sos: np.ndarray, multiple: int, identity: bool = False) -> np.n
     if identity:
         pad[:, 0] = 1.0  # b0: y = v
     return np.vstack([sos, pad]) if pad.size else sos
-
-
-@kernel
-def _cascade(sos: np.ndarray, zi: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-    """Direct form II transposed, section after section, sample by sample."""
-    for k in range(x.size):
-        out[k] = cascade_step(sos, zi, x[k])
-
-
-@kernel(inline=True)
-def cascade_step(sos: np.ndarray, zi: np.ndarray, v: float) -> float:
-    """One sample through the cascade (direct form II transposed); the state advances."""
-    for j in range(sos.shape[0]):
-        y = sos[j, 0] * v + zi[j, 0]
-        zi[j, 0] = sos[j, 1] * v - sos[j, 4] * y + zi[j, 1]
-        zi[j, 1] = sos[j, 2] * v - sos[j, 5] * y
-        v = y
-    return v
-
-
-@kernel(inline=True)
-def parallel_step(sos: np.ndarray, zi: np.ndarray, v: float) -> float:
-    """One sample through the sections in parallel, their outputs summed in order."""
-    acc = 0.0
-    for j in range(sos.shape[0]):
-        y = sos[j, 0] * v + zi[j, 0]
-        zi[j, 0] = sos[j, 1] * v - sos[j, 4] * y + zi[j, 1]
-        zi[j, 1] = sos[j, 2] * v - sos[j, 5] * y
-        acc += y
-    return acc
-
-
-@kernel
-def _parallel(sos: np.ndarray, zi: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-    """Each section on the input (direct form II transposed); the outputs summed in
-    section order."""
-    for k in range(x.size):
-        out[k] = parallel_step(sos, zi, x[k])
 
 
 @kernel

@@ -54,7 +54,7 @@ class Accelerometer:
     fs: float  # the internal rate (Hz)
     rate_hz: float  # the sensor rate (Hz)
     edge_hz: float  # top of the pass band
-    dynamics: Sos | None = field(default=None, init=False)
+    dynamics: Sos = field(init=False)
     _block: tuple[int, np.ndarray] | None = field(default=None, init=False)
 
     def __post_init__(self):
