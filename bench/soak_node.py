@@ -14,7 +14,9 @@ It prints a line per sample and, at the end:
 - what was recorded (files, GB).
 
 Usage (inside a loopback-only network namespace; `make soak` does this):
-    python bench/soak_node.py [--duration-s 3600] [--every 10] [--keep]
+    python bench/soak_node.py [--duration-s 3600] [--every 10] [--keep] [--set KEY=VALUE ...]
+--set overrides the node's parameters after the soak's own (e.g. realtime.factor=0 or
+record.split_size_mb=20, to see whether memory follows chunks or files).
 A full recording takes about 10 MB per simulated second (36 GB an hour); with less than
 --duration-s x 12 MB free, the soak records `dte` and `/diagnostics` only, and says so.
 """
@@ -94,6 +96,8 @@ def main() -> int:
     ap.add_argument("--duration-s", type=float, default=3600.0)
     ap.add_argument("--every", type=float, default=10.0, help="sampling period (s)")
     ap.add_argument("--keep", action="store_true", help="keep the recording")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a node parameter, after the soak's own (repeatable)")
     args = ap.parse_args()
     out = Path(tempfile.mkdtemp(prefix="gear_vib_soak_", dir="/var/tmp"))
     free = shutil.disk_usage(out).free
@@ -103,6 +107,7 @@ def main() -> int:
     if free < args.duration_s * BYTES_PER_S:
         sets.append("record.topics=dte,/diagnostics")
         what = "dte and /diagnostics (not enough disk for every topic)"
+    sets += args.set
     ns = "/soak"
     cmd = [sys.executable, "-m", "gear_vib_node"]
     for s in sets:
@@ -110,7 +115,8 @@ def main() -> int:
     proc = subprocess.Popen([*cmd, "--ros-args", "-r", f"__ns:={ns}"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     diag = Probe(ns)
-    print(f"soak: {args.duration_s:g} s at factor 1, recording {what} into {out}", flush=True)
+    print(f"soak: {args.duration_s:g} s, recording {what} into {out}; parameters "
+          f"{' '.join(sets)}", flush=True)
     samples: list[tuple[float, int, float]] = []  # (wall since start, RSS kB, drift s)
     try:
         while (not diag.values or diag.first is None) and proc.poll() is None:

@@ -392,3 +392,58 @@ def test_free_disk_guard_stops_recording_cleanly(tmp_path, monkeypatch):
         McapRecorder(tmp_path / "never.mcap", RecordOptions.of(params), RunMeta.of(params),
                      topic_qos(params, "/"))
     assert not (tmp_path / "never.mcap").exists()
+
+
+def test_bag_metadata_lists_every_file_in_bounded_memory(tmp_path):
+    """metadata.yaml of a bag of many splits: the true spans and counts of every file and
+    the one being written, parsed back by PyYAML; and writing it builds no per-file
+    objects (their high-water mark grew the node's memory with every split)."""
+    import tracemalloc
+
+    import yaml
+
+    from gear_vib_node.recording.bag import (
+        FileStats,
+        FileTable,
+        TopicMeta,
+        bag_info,
+        qos_yaml,
+        write_metadata,
+    )
+
+    topics = {f"/gear/t{i}": TopicMeta("std_msgs/msg/Float64MultiArray",
+                                       qos_yaml("reliable", 10), "RIHS01_" + "0" * 64)
+              for i in range(30)}
+    table = FileTable(lambda i: f"my bag: 1_{i}.mcap")  # a name YAML must quote
+    n_files = 2000
+    for i in range(n_files):
+        stats = FileStats(tmp_path / "x")
+        for k, topic in enumerate(topics):
+            for _ in range(1 + (i + k) % 3):
+                stats.add(topic, 10**18 + i * 10**9 + k, 8)
+        table.add(stats)
+    current = FileStats(tmp_path / "x")
+    current.add("/gear/t0", 10**18 + n_files * 10**9, 8)
+    info = bag_info(table, topics, {"gear_vib_node.version": "1"}, current)
+    tracemalloc.start()
+    write_metadata(tmp_path, info)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak < 300_000, f"writing metadata.yaml peaked at {peak / 1e3:.0f} kB"
+    got = yaml.safe_load((tmp_path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert got["relative_file_paths"][-1] == f"my bag: 1_{n_files}.mcap"
+    assert len(got["files"]) == n_files + 1
+    f7 = got["files"][7]
+    assert f7["path"] == "my bag: 1_7.mcap"
+    assert f7["starting_time"]["nanoseconds_since_epoch"] == 10**18 + 7 * 10**9
+    assert f7["duration"]["nanoseconds"] == 29
+    assert f7["message_count"] == sum(1 + (7 + k) % 3 for k in range(30))
+    assert got["duration"]["nanoseconds"] == n_files * 10**9
+    counts = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in got["topics_with_message_count"]}
+    assert counts["/gear/t0"] == sum(1 + i % 3 for i in range(n_files)) + 1
+    assert got["message_count"] == sum(counts.values()) == sum(
+        f["message_count"] for f in got["files"])
+    assert got["custom_data"] == {"gear_vib_node.version": "1"}
+    assert yaml.safe_load(got["topics_with_message_count"][0]["topic_metadata"][
+        "offered_qos_profiles"])[0]["depth"] == 10

@@ -22,6 +22,7 @@ from mcap.writer import Writer
 
 from gear_vib_node.recording.bag import (
     FileStats,
+    FileTable,
     TopicMeta,
     bag_info,
     is_bag,
@@ -289,12 +290,15 @@ def recover_bag(bag: Path, compression: str = "zstd", only: Path | None = None
         os.replace(f, f.with_name(f.name + DAMAGED_SUFFIX))
         os.replace(fixed, f)
     stats, topics = scan_files(files)
+    table = FileTable(lambda i: files[i].name)
+    for fs in stats:
+        table.add(fs)
     custom = {"gear_vib_node.recovered": "true"}
     meta = file_metadata(files[0])
     for key in ("version", "model_kind", "start_time"):
         if key in meta:
             custom[f"gear_vib_node.{key}"] = meta[key]
-    write_metadata(bag, bag_info(stats, topics, custom))
+    write_metadata(bag, bag_info(table, topics, custom))
     return sum(sum(s.counts.values()) for s in stats), len(files)
 
 

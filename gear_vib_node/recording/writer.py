@@ -46,6 +46,7 @@ from gear_vib_node.params import COMPRESSION_NAMES, Params
 from gear_vib_node.paths import existing_folder
 from gear_vib_node.recording.bag import (
     FileStats,
+    FileTable,
     TopicMeta,
     bag_info,
     qos_yaml,
@@ -129,7 +130,8 @@ class McapRecorder:
         self.meta = meta
         self.qos = qos
         self.is_bag = self.target.suffix.lower() != ".mcap"
-        self.files: list[FileStats] = []
+        self.files = FileTable(self._name_of)  # the finished ones
+        self.current: FileStats | None = None  # the file being written
         self.topics: dict[str, TopicMeta] = {}
         self._writer: Writer | None = None
         self._fh: IO[bytes] | None = None
@@ -139,6 +141,9 @@ class McapRecorder:
         self.bytes_written = 0
         self._unchecked_bytes = DISK_CHECK_BYTES  # look at the disk before the first write
         self._metadata_due = time.monotonic() + METADATA_PERIOD_S
+        self._custom = {"gear_vib_node.version": meta.version,  # metadata.yaml's custom_data
+                        "gear_vib_node.model_kind": meta.model_kind,
+                        "gear_vib_node.start_time": meta.start_iso}
         if options.compression not in COMPRESSIONS:
             raise RecorderError(f"record.compression: {options.compression!r}; allowed: "
                                 f"{', '.join(COMPRESSIONS)}")
@@ -147,16 +152,20 @@ class McapRecorder:
         self._open_next()
 
     # ---- files ---------------------------------------------------------------------
-    def _next_path(self) -> Path:
-        i = len(self.files)
+    def _name_of(self, i: int) -> str:
+        """The name of the i-th file of the recording (0 first). A plain string: a Path
+        per file and metadata rewrite would intern every name, churning the
+        interpreter's table of interned strings as the bag grows."""
         if self.is_bag:
-            return self.target / f"{self.target.name}_{i}.mcap"
-        if i == 0:
-            return self.target
-        return self.target.with_name(f"{self.target.stem}_{i}.mcap")
+            return f"{self.target.name}_{i}.mcap"
+        return self.target.name if i == 0 else f"{self.target.stem}_{i}.mcap"
+
+    def _path_of(self, i: int) -> Path:
+        """The i-th file of the recording (0 first)."""
+        return (self.target if self.is_bag else self.target.parent) / self._name_of(i)
 
     def _open_next(self) -> None:
-        path = self._next_path()
+        path = self._path_of(self.files.count)
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             self._fh = open(path, "wb")  # noqa: SIM115 - lives across many writes
@@ -172,7 +181,7 @@ class McapRecorder:
         self._schemas.clear()
         self._channels.clear()
         self._condition = ConditionLog()
-        self.files.append(FileStats(path))
+        self.current = FileStats(path)
         self._write_bag_metadata()
 
     def _finish_file(self) -> None:
@@ -183,7 +192,9 @@ class McapRecorder:
             self._writer.finish()
             self._fh.close()
         finally:
-            self.bytes_written += self.files[-1].path.stat().st_size
+            self.bytes_written += self.current.path.stat().st_size
+            self.files.add(self.current)
+            self.current = None
             self._writer = None
             self._fh = None
 
@@ -191,17 +202,19 @@ class McapRecorder:
         cid = self._channels.get(topic)
         if cid is not None:
             return cid
+        meta = self.topics.get(topic)
+        if meta is None:  # once per recording: a new one per file would churn memory
+            meta = self.topics[topic] = TopicMeta(
+                type_name, qos_yaml(*self.qos.get(topic, ("reliable", 10))),
+                type_hash(type_name))
         sid = self._schemas.get(type_name)
         if sid is None:
             sid = self._writer.register_schema(type_name, "ros2msg",
                                                message_definition(type_name).encode())
             self._schemas[type_name] = sid
-        meta = TopicMeta(type_name, qos_yaml(*self.qos.get(topic, ("reliable", 10))),
-                         type_hash(type_name))
         cid = self._writer.register_channel(topic, "cdr", sid, {
             "offered_qos_profiles": meta.qos, "topic_type_hash": meta.type_hash})
         self._channels[topic] = cid
-        self.topics[topic] = meta
         return cid
 
     # ---- writing -------------------------------------------------------------------
@@ -212,7 +225,7 @@ class McapRecorder:
         if messages and self._split_due(messages[0].time_ns):
             self._finish_file()
             self._open_next()
-        stats = self.files[-1]
+        stats = self.current
         self._guard_disk(sum(len(m.data) for m in messages))
         try:
             for m in messages:
@@ -238,7 +251,7 @@ class McapRecorder:
             return
         self._unchecked_bytes = 0
         try:
-            self._check_disk(self.files[-1].path)
+            self._check_disk(self.current.path)
         except RecorderError:
             self.close()
             raise
@@ -255,7 +268,7 @@ class McapRecorder:
                 "stopped (everything written so far is kept)")
 
     def _split_due(self, t_ns: int) -> bool:
-        stats = self.files[-1]
+        stats = self.current
         if stats.start_ns < 0:
             return False
         o = self.options
@@ -278,10 +291,8 @@ class McapRecorder:
     def _write_bag_metadata(self) -> None:
         if not self.is_bag:
             return
-        custom = {"gear_vib_node.version": self.meta.version,
-                  "gear_vib_node.model_kind": self.meta.model_kind,
-                  "gear_vib_node.start_time": self.meta.start_iso}
-        write_metadata(self.target, bag_info(self.files, self.topics, custom))
+        write_metadata(self.target, bag_info(self.files, self.topics, self._custom,
+                                             self.current))
 
 
 class BackgroundRecorder:
