@@ -146,10 +146,16 @@ def _dense(x, h, y_old, K, out):
     x2 = x * x
     x3 = x2 * x
     x4 = x3 * x
-    for i in range(out.size):
-        acc = 0.0
-        for s in range(7):
-            acc += K[s, i] * (_P[s, 0] * x + _P[s, 1] * x2 + _P[s, 2] * x3 + _P[s, 3] * x4)
+    # the stages' weights at x, once per sample rather than once per component
+    b0 = _P[0, 0] * x + _P[0, 1] * x2 + _P[0, 2] * x3 + _P[0, 3] * x4
+    b2 = _P[2, 0] * x + _P[2, 1] * x2 + _P[2, 2] * x3 + _P[2, 3] * x4
+    b3 = _P[3, 0] * x + _P[3, 1] * x2 + _P[3, 2] * x3 + _P[3, 3] * x4
+    b4 = _P[4, 0] * x + _P[4, 1] * x2 + _P[4, 2] * x3 + _P[4, 3] * x4
+    b5 = _P[5, 0] * x + _P[5, 1] * x2 + _P[5, 2] * x3 + _P[5, 3] * x4
+    b6 = _P[6, 0] * x + _P[6, 1] * x2 + _P[6, 2] * x3 + _P[6, 3] * x4
+    for i in range(out.size):  # stage 1 has no weight (row 1 of _P is zero)
+        acc = (K[0, i] * b0 + K[2, i] * b2 + K[3, i] * b3 + K[4, i] * b4 + K[5, i] * b5
+               + K[6, i] * b6)
         out[i] = y_old[i] + h * acc
 
 
@@ -166,13 +172,13 @@ def _step(t, h, y, f, K, y_new, ytmp, m, ws, aux):
             for j in range(s):
                 acc += _A[s, j] * K[j, i]
             ytmp[i] = y[i] + h * acc
-        evaluate(t + _C[s] * h, ytmp, m, ws, K[s], aux)
+        evaluate(t + _C[s] * h, ytmp, m, ws, K[s], aux, False)
     for i in range(n):
         acc = 0.0
         for s in range(6):
             acc += _B[s] * K[s, i]
         y_new[i] = y[i] + h * acc
-    evaluate(t + h, y_new, m, ws, K[6], aux)
+    evaluate(t + h, y_new, m, ws, K[6], aux, False)
     for i in range(n):
         acc = 0.0
         for s in range(7):

@@ -200,6 +200,26 @@ def test_fractal_waves_are_normalised_and_bounded():
     assert amps19[-1] / amps19[0] > amps[-1] / amps[0]
 
 
+@pytest.mark.parametrize("waves", [(1.1, 1.5, 2.0, 0, 6), (1.9, 1.3, 1.0, 2, 20)])
+def test_fractal_table_reads_the_exact_sum(waves):
+    """The table the right-hand side reads gives the W-M sum and its phase derivative to
+    1e-9 of their peaks, at any phase (cycle ends and far from zero included)."""
+    from gear_vib_node.model.backlash import fractal_lookup, fractal_table
+
+    counts, amps = fractal_waves(*waves)
+    table = fractal_table(counts, amps)
+    rng = np.random.default_rng(3)
+    phases = np.concatenate([rng.uniform(-5.0, 5.0, 3000), rng.uniform(1e6, 1e6 + 1, 1000),
+                             [0.0, 1.0, 7.0, np.nextafter(3.0, 0.0), -np.nextafter(0.0, 1)]])
+    w = 2.0 * np.pi * counts
+    frac = phases - np.floor(phases)  # exact in floating point: the sum is periodic
+    exact = np.sin(np.outer(frac, w)) @ amps
+    exact_d = np.cos(np.outer(frac, w)) @ (amps * w)
+    got = np.array([fractal_lookup(x, table) for x in phases])
+    assert np.max(np.abs(got[:, 0] - exact)) < 1e-9 * np.max(np.abs(exact))
+    assert np.max(np.abs(got[:, 1] - exact_d)) < 2e-9 * np.max(np.abs(exact_d))
+
+
 def test_friction_in_physical_range_and_reverses(default_run):
     _, c = default_run
     mu = c.channel("mu")

@@ -12,8 +12,8 @@ Q = -F_m grad(delta_L) - F_f grad(delta_O), plus the friction moment on the gear
 ``mesh_projection`` is the one place those gradients are derived.
 
 ``pack`` turns validated Params into ``Packed``, the arrays the kernels read: the scalar
-vector ``p`` (its slots are the members of ``P``), the fractal waves and the speed
-harmonics. Everything here is numerics: no ROS, no I/O.
+vector ``p`` (its slots are the members of ``P``), the fractal backlash's table and the
+speed harmonics. Everything here is numerics: no ROS, no I/O.
 """
 
 from __future__ import annotations
@@ -25,7 +25,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gear_vib_node.model.backlash import centre_backlash, fractal_profile, fractal_waves
+from gear_vib_node.model.backlash import (
+    centre_backlash,
+    fractal_lookup,
+    fractal_table,
+    fractal_waves,
+)
 from gear_vib_node.model.friction import bk_log_load, bk_prefactor, line_friction
 from gear_vib_node.model.geometry import Geometry, centre_geometry, involute
 from gear_vib_node.model.jit import kernel
@@ -70,7 +75,8 @@ N_AUX = len(OUT)
 
 class Packed(NamedTuple):
     """What the kernels read of a parameter set: ``p`` (N_PARAM scalars, slots ``P``),
-    ``fractal`` (2 x K: W-M wave counts per mesh cycle and normalised amplitudes),
+    ``fractal`` (the W-M sum of backlash.fractal_waves tabulated over one mesh cycle,
+    3 x N+1: backlash.fractal_table),
     ``speed`` (2 x H: relative amplitudes and phases of the pinion speed harmonics),
     ``mesh`` (the potential-energy stiffness tables, or dummies), ``motion`` (4 x S: the
     pinion's speed profile, segments of start time s, speed rad/s, acceleration rad/s^2
@@ -237,17 +243,26 @@ def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     p[P.E2] = params["fault.gear_eccentricity_um"] * 1e-6
     p[P.PHI2] = math.radians(params["fault.gear_eccentricity_phase_deg"])
     p[P.ECC] = 1.0 if p[P.E1] > 0.0 or p[P.E2] > 0.0 else 0.0
-    fr = np.vstack(fractal_waves(params["surface.fractal_dimension"],
-                                 params["surface.fractal_gamma"], params["surface.fractal_ns"],
-                                 params["surface.fractal_n_low"],
-                                 params["surface.fractal_n_high"]))
+    fractal = fractal_waves(params["surface.fractal_dimension"],
+                            params["surface.fractal_gamma"], params["surface.fractal_ns"],
+                            params["surface.fractal_n_low"], params["surface.fractal_n_high"])
     lam = list(params["operating.speed_fluctuation_amplitudes"])
     phi = list(params["operating.speed_fluctuation_phases"])[: len(lam)]
     phi += [0.0] * (len(lam) - len(phi))
     sp = np.array([lam, phi], dtype=np.float64).reshape(2, len(lam))
     tables = mesh_tables(params) if pe else empty_tables()
     p[P.PE_WHOLE] = 1.0 if pe and whole_teeth(tables) else 0.0
-    return Packed(p, fr, sp, tables)
+    return Packed(p, _fractal_table(*fractal), sp, tables)
+
+
+def _fractal_table(counts: np.ndarray, amps: np.ndarray) -> np.ndarray:
+    """The fractal table of a surface, built once per surface (a live update reuses it)."""
+    return _fractal_table_for(tuple(counts), tuple(amps))
+
+
+@functools.lru_cache(maxsize=8)
+def _fractal_table_for(counts: tuple, amps: tuple) -> np.ndarray:
+    return fractal_table(np.array(counts), np.array(amps))  # shared: the kernels only read
 
 
 _TABLE_KEYS = ("gear.", "material.", "mesh.face_slices", "fault.")
@@ -392,10 +407,12 @@ def mesh_projection(s, dx, dy, dz, u2, d, ca, sa, cb, sb, cosb, sinb, present):
 
 
 @kernel
-def evaluate(t, y, m, ws, dydt, aux):
+def evaluate(t, y, m, ws, dydt, aux, channels=True):
     """Right-hand side dy/dt at (t, y), and every output channel into ``aux``.
 
-    ``m`` is the Packed parameter set, ``ws`` the integrator's Workspace.
+    ``m`` is the Packed parameter set, ``ws`` the integrator's Workspace. ``channels``
+    False leaves ``aux`` alone: the solver's stages need the derivative only (the
+    channels are taken at the output samples).
     """
     p = m.p
     th1, om1, al1 = pinion_motion(t, m)
@@ -434,12 +451,6 @@ def evaluate(t, y, m, ws, dydt, aux):
             s, gx, gy, dz, u2, d, ca, sa, cb, sb, cosb, sinb, present)
     vL = gLx * gvx + gLy * gvy - sinb * vdz - cosb * v2
     vO = gOx * gvx + gOy * gvy + sinb * vdz
-    # the transmission error at the shafts: what the contact's delta_L is less the run-out
-    dte = dL
-    dte_rate = vL
-    if ecc:
-        dte = mesh_projection(s, dx, dy, dz, u2, d, ca, sa, cb, sb, cosb, sinb, present)[0]
-        dte_rate = gLx * vdx + gLy * vdy - sinb * vdz - cosb * v2
 
     # backlash and its rate
     phase = th1 * p[P.Z1] / (2.0 * np.pi)
@@ -447,7 +458,7 @@ def evaluate(t, y, m, ws, dydt, aux):
     bdot = db_da * (ax * gvx + ay * gvy) * cosb
     bf = 0.0
     if p[P.FRACTAL] > 0.5:
-        S, dS = fractal_profile(phase, m.fractal[0], m.fractal[1])
+        S, dS = fractal_lookup(phase, m.fractal)
         bf = p[P.RA] * S
         bdot += p[P.RA] * dS * om1 * p[P.Z1] / (2.0 * np.pi)
     b += bf
@@ -525,7 +536,15 @@ def evaluate(t, y, m, ws, dydt, aux):
     dydt[11] = (-qy - kxy * y[4] - p[P.CXY2] * y[11]) / m2 - g
     dydt[12] = (-qz - kz * y[5] - p[P.CZ2] * y[12]) / m2
     dydt[13] = q2 / p[P.GEAR_MASS_EQ]
+    if not channels:
+        return
 
+    # the transmission error at the shafts: what the contact's delta_L is less the run-out
+    dte = dL
+    dte_rate = vL
+    if ecc:
+        dte = mesh_projection(s, dx, dy, dz, u2, d, ca, sa, cb, sb, cosb, sinb, present)[0]
+        dte_rate = gLx * vdx + gLy * vdy - sinb * vdz - cosb * v2
     aux[OUT.DTE_LOA] = dte
     aux[OUT.DTE_OLOA] = dO
     aux[OUT.DTE_LOA_RATE] = dte_rate
@@ -583,28 +602,27 @@ def share_loads(n, fm, ell, k_m, by_stiffness, cos_bb, nu0, ws):
             ws.ll[j] = log_load
         return
     # W'_j = W' r_j with W' = F / ell the contact-line model's load per length and r_j
-    # = (k_j / len_j) / (k_m / ell) near 1, so log10 W'_j = log10 W' + log10 r_j, with
-    # log10 r_j by the series of atanh where it converges fast (one logarithm per
-    # evaluation, as for the contact-line model)
+    # = (k_j / len_j) / (k_m / ell) near 1, so ln W'_j = ln W' + ln r_j, with ln r_j by
+    # the series of atanh where it converges fast (one logarithm per evaluation, as for
+    # the contact-line model)
     w_mean = abs(fm) / ell
     log_mean = bk_log_load(w_mean, nu0)
     per_length = ell / k_m if k_m > 0.0 else 0.0
     for j in range(n):
         r = ws.kline[j] * per_length * cos_bb / (ws.whi[j] - ws.wlo[j])
         ws.wl[j] = w_mean * r
-        ws.ll[j] = log_mean + log10_near_one(r) if r > 0.0 else 0.0
+        ws.ll[j] = log_mean + log_near_one(r) if r > 0.0 else 0.0
 
 
 @kernel(inline=True)
-def log10_near_one(r):
-    """log10(r) for r > 0: 2 atanh(u) / ln 10 with u = (r - 1)/(r + 1) by its series where
-    |u| < 0.1 (five terms: exact to 1e-12), np.log10 elsewhere."""
+def log_near_one(r):
+    """ln(r) for r > 0: 2 atanh(u) with u = (r - 1)/(r + 1) by its series where |u| < 0.1
+    (five terms: exact to 1e-12), np.log elsewhere."""
     u = (r - 1.0) / (r + 1.0)
     if abs(u) >= 0.1:
-        return np.log10(r)
+        return np.log(r)
     u2 = u * u
-    return 0.8685889638065035 * u * (1.0 + u2 * (1.0 / 3.0 + u2 * (0.2 + u2 * (
-        1.0 / 7.0 + u2 / 9.0))))
+    return 2.0 * u * (1.0 + u2 * (1.0 / 3.0 + u2 * (0.2 + u2 * (1.0 / 7.0 + u2 / 9.0))))
 
 
 @kernel(inline=True)

@@ -28,6 +28,8 @@ _GW = np.array([0.5, 0.5])
 
 # the constant of the SI form of Benedict-Kelley: mu ~ log10(BK_LOAD_CONSTANT W'/(nu0 Vs Vr^2))
 BK_LOAD_CONSTANT = 29.66
+# the kernels take natural logarithms and scale once: np.log costs half of np.log10
+LOG10_E = 0.4342944819032518  # 1 / ln(10)
 # the entraining speed is floored in the logarithm as the sliding speed is: at the instant
 # of start-up both rolling speeds vanish, and mu (clamped anyway) must stay finite (m/s)
 MIN_ENTRAINING_SPEED = 1e-3
@@ -40,23 +42,24 @@ def bk_prefactor(ra_um: float) -> float:
 
 @kernel(inline=True)
 def bk_log_load(w_load, nu0):
-    """log10(BK_LOAD_CONSTANT W' / nu0): the load term of the logarithm, W' in N/m, nu0 in cP;
-    the same along every contact line of an instant."""
-    return np.log10(BK_LOAD_CONSTANT * w_load / nu0)
+    """ln(BK_LOAD_CONSTANT W' / nu0): the load term of the logarithm (natural), W' in N/m,
+    nu0 in cP; the same along every contact line of an instant."""
+    return np.log(BK_LOAD_CONSTANT * w_load / nu0)
 
 
 @kernel(inline=True)
-def bk_mu(log_load, vs, vr, pref, v_min, mu_min, mu_max):
+def bk_mu(log_load, vs, vr, pref_e, v_min, mu_min, mu_max):
     """Benedict-Kelley mu at sliding speed vs and entraining speed vr (m/s).
 
-    ``log_load`` is ``bk_log_load``, which is the same along all lines.
+    ``log_load`` is ``bk_log_load``, which is the same along all lines; ``pref_e`` is
+    the roughness prefactor times LOG10_E (the logarithms here are natural).
     """
     avs = abs(vs)
     if avs < v_min:
         avs = v_min
     if vr < MIN_ENTRAINING_SPEED:
         vr = MIN_ENTRAINING_SPEED
-    mu = pref * (log_load - np.log10(avs * vr * vr))
+    mu = pref_e * (log_load - np.log(avs * vr * vr))
     if mu < mu_min:
         return mu_min
     if mu > mu_max:
@@ -97,6 +100,8 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, v
     mu_len = 0.0
     len_tot = 0.0
     om_sum = om1 + om2
+    pref_e = pref * LOG10_E
+    inv_cos = 1.0 / cos_bb
     # V_s is linear in rho1 and vanishes at rho_star
     rho_star = (om2 * dist_t - vo) / om_sum if om_sum > 0.0 else 0.0
     for j in range(n):
@@ -120,8 +125,8 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, v
                 rho2 = dist_t - rho1
                 vs = om1 * rho1 - om2 * rho2 + vo
                 vr = om1 * rho1 + om2 * rho2
-                mu = bk_mu(log_load[j], vs, vr, pref, v_min, mu_min, mu_max)
-                dl = _GW[g] * span / cos_bb
+                mu = bk_mu(log_load[j], vs, vr, pref_e, v_min, mu_min, mu_max)
+                dl = _GW[g] * span * inv_cos
                 fd = mu * w_load[j] * smooth_sign(vs, v_eps) * dl
                 f_tot += fd
                 t1 += fd * rho1
