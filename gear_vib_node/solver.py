@@ -27,6 +27,7 @@ from gear_vib_node.model.equations import (
     Packed,
     Workspace,
     evaluate,
+    rhs,
     workspace,
 )
 from gear_vib_node.model.jit import kernel
@@ -58,6 +59,9 @@ _A = np.array([
     [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
 ])
 _B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+# the tableau with _B as a seventh row and 1 as its node, for the loop of _step
+_AB = np.vstack([np.hstack([_A, np.zeros((6, 1))]), _B])
+_CB = np.append(_C, 1.0)
 _E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
 # dense output, Shampine (1986): y(t0 + x h) = y0 + h sum_s K_s sum_j P[s, j] x^(j+1)
 _P = np.array([
@@ -159,26 +163,58 @@ def _dense(x, h, y_old, K, out):
         out[i] = y_old[i] + h * acc
 
 
-@kernel
+@kernel(inline=True)
+def _stage_state(s, h, y, K, out):
+    """out = y + h sum_{j<s} _AB[s, j] K[j]: the state of stage s (6: the new state).
+
+    One branch per stage, so that each sum has a fixed length and constant weights (the
+    compiler unrolls and schedules it); a loop over j of length s cost more than a
+    right-hand-side evaluation per step. The sums run j = 0, 1, ... as a loop would.
+    """
+    n = y.size
+    if s == 1:
+        for i in range(n):
+            out[i] = y[i] + h * (_AB[1, 0] * K[0, i])
+    elif s == 2:
+        for i in range(n):
+            out[i] = y[i] + h * (_AB[2, 0] * K[0, i] + _AB[2, 1] * K[1, i])
+    elif s == 3:
+        for i in range(n):
+            out[i] = y[i] + h * (_AB[3, 0] * K[0, i] + _AB[3, 1] * K[1, i]
+                                 + _AB[3, 2] * K[2, i])
+    elif s == 4:
+        for i in range(n):
+            out[i] = y[i] + h * (_AB[4, 0] * K[0, i] + _AB[4, 1] * K[1, i]
+                                 + _AB[4, 2] * K[2, i] + _AB[4, 3] * K[3, i])
+    elif s == 5:
+        for i in range(n):
+            out[i] = y[i] + h * (_AB[5, 0] * K[0, i] + _AB[5, 1] * K[1, i]
+                                 + _AB[5, 2] * K[2, i] + _AB[5, 3] * K[3, i]
+                                 + _AB[5, 4] * K[4, i])
+    else:
+        for i in range(n):
+            out[i] = y[i] + h * (_AB[6, 0] * K[0, i] + _AB[6, 1] * K[1, i]
+                                 + _AB[6, 2] * K[2, i] + _AB[6, 3] * K[3, i]
+                                 + _AB[6, 4] * K[4, i] + _AB[6, 5] * K[5, i])
+
+
+@kernel(inline=True)  # into advance: a call passes m and ws field by field
 def _step(t, h, y, f, K, y_new, ytmp, m, ws, aux):
     """One trial DP5 step from (t, y) with derivative f. Fills K, y_new; returns error vec
-    in ``ytmp`` (unscaled)."""
+    in ``ytmp`` (unscaled).
+
+    The six evaluations (five stages and the new state's, first-same-as-last) share one
+    call site, so that the inlined right-hand side is compiled once here: stage 6's
+    weights are _B and its time t + h.
+    """
     n = y.size
     for i in range(n):
         K[0, i] = f[i]
-    for s in range(1, 6):
-        for i in range(n):
-            acc = 0.0
-            for j in range(s):
-                acc += _A[s, j] * K[j, i]
-            ytmp[i] = y[i] + h * acc
-        evaluate(t + _C[s] * h, ytmp, m, ws, K[s], aux, False)
+    for s in range(1, 7):
+        _stage_state(s, h, y, K, ytmp)
+        rhs(t + _CB[s] * h, ytmp, m, ws, K[s], aux, False)
     for i in range(n):
-        acc = 0.0
-        for s in range(6):
-            acc += _B[s] * K[s, i]
-        y_new[i] = y[i] + h * acc
-    evaluate(t + h, y_new, m, ws, K[6], aux, False)
+        y_new[i] = ytmp[i]
     for i in range(n):
         acc = 0.0
         for s in range(7):
@@ -222,7 +258,7 @@ def advance(t_out, y, f, y_old, K, sc, ws, m, rtol, atol, max_step, out_y, out_a
             else:
                 for i in range(n):
                     out_y[k, i] = y[i]
-            evaluate(t_target, out_y[k], m, ws, dydt, out_aux[k])
+            rhs(t_target, out_y[k], m, ws, dydt, out_aux[k], True)
             k += 1
             continue
         # take one step forward

@@ -408,11 +408,22 @@ def mesh_projection(s, dx, dy, dz, u2, d, ca, sa, cb, sb, cosb, sinb, present):
 
 @kernel
 def evaluate(t, y, m, ws, dydt, aux, channels=True):
+    """Right-hand side dy/dt at (t, y), and every output channel into ``aux``: the entry
+    for Python and for kernels outside the solver's loop (``rhs`` says what it computes)."""
+    rhs(t, y, m, ws, dydt, aux, channels)
+
+
+@kernel(inline=True)
+def rhs(t, y, m, ws, dydt, aux, channels):
     """Right-hand side dy/dt at (t, y), and every output channel into ``aux``.
 
     ``m`` is the Packed parameter set, ``ws`` the integrator's Workspace. ``channels``
     False leaves ``aux`` alone: the solver's stages need the derivative only (the
     channels are taken at the output samples).
+
+    Inlined where it is called in the solver's loop: a call passes every array of ``m``
+    and ``ws`` field by field (some 200 arguments), which cost 40 ns an evaluation, a
+    fifth of the right-hand side.
     """
     p = m.p
     th1, om1, al1 = pinion_motion(t, m)

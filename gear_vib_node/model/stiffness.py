@@ -52,7 +52,7 @@ def unit_stiffness(geo: Geometry, cm: float, cr: float, cb: float) -> float:
     return k_mean / ell
 
 
-@kernel
+@kernel(inline=True)  # inside the right-hand side: a call costs ~10 ns
 def contact_lines(phase, z_act, width, p_bt, tan_bb, cos_bb, sig, w_lo, w_hi, entry):
     """Contact lines inside the zone of action at mesh phase ``phase`` (cycles, any real).
 
