@@ -19,15 +19,25 @@ $(STAMP): pyproject.toml gear_vib_node/model/jit.py
 	$(BIN)/pip install --quiet -e ".[test,ros,mcap,plot,sweep,foxglove]"
 	touch $(STAMP)
 
-install: $(STAMP)
+# ... and the cache is keyed on each kernel's own file, while a kernel carries the code of
+# the kernels it calls and inlines (the solver's loop holds the whole right-hand side): an
+# edit of any file with kernels clears the cache, so nothing runs stale code (every kernel
+# then compiles afresh, about 40 s)
+KERNELS := $(shell grep -rl --include='*.py' '@kernel' gear_vib_node)
+KSTAMP  := $(VENV)/.kernels
+$(KSTAMP): $(STAMP) $(KERNELS)
+	find gear_vib_node -name '*.nbi' -delete -o -name '*.nbc' -delete
+	touch $(KSTAMP)
+
+install: $(KSTAMP)
 
 # The node, on the default preset, until Ctrl-C. Discovery stays on this host unless you
 # say otherwise: make run ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
-run: $(STAMP)
+run: $(KSTAMP)
 	$(BIN)/gear-vib run --set record.enabled=true --set record.path=recordings
 
 # fixed start times: the same bytes on every run (but for the version in the metadata)
-samples: $(STAMP)
+samples: $(KSTAMP)
 	$(BIN)/gear-vib simulate --duration 0.25 --transient 0.3 --out recordings/healthy.mcap \
 		--start-time 2026-12-01T08:00:00Z --quiet
 	$(BIN)/gear-vib simulate --duration 0.25 --transient 0.3 --set surface.ra_um=0.6 \
@@ -36,7 +46,7 @@ samples: $(STAMP)
 		--set mesh.stiffness_model=potential_energy --set fault.crack_depth_mm=1.5 \
 		--out recordings/cracked.mcap --start-time 2026-12-01T10:00:00Z --quiet
 
-test: $(STAMP)
+test: $(KSTAMP)
 	$(NETNS) 'ip link set lo up && exec $(MAKE) --no-print-directory test-inner'
 
 test-inner:
@@ -46,35 +56,35 @@ test-inner:
 lint: $(STAMP)
 	$(BIN)/ruff check gear_vib_node tests bench
 
-bench: $(STAMP)
+bench: $(KSTAMP)
 	$(BIN)/python bench/bench_solver.py
 	$(BIN)/python bench/bench_measurement.py
 	$(NETNS) 'ip link set lo up && $(BIN)/python bench/bench_node.py && \
 		$(BIN)/python bench/bench_recording.py && exec $(BIN)/python bench/bench_sweep.py'
 
 # an hour of the node at factor 1 while recording: memory, drift, overruns (not a test)
-soak: $(STAMP)
+soak: $(KSTAMP)
 	$(NETNS) 'ip link set lo up && exec $(BIN)/python bench/soak_node.py'
 
 # every figure and number of docs/REPRODUCTION.md (resumable): the contact-line model into
 # docs/figures, the potential-energy model into docs/figures/pe
-reproduce: $(STAMP)
+reproduce: $(KSTAMP)
 	$(NETNS) 'ip link set lo up && $(BIN)/python -m gear_vib_node.reproduce --out docs/figures \
 		--set mesh.stiffness_model=contact_lines && exec $(BIN)/python -m \
 		gear_vib_node.reproduce --out docs/figures/pe --set mesh.stiffness_model=potential_energy'
 
 # the figures and numbers of docs/FAULTS.md (about 15 s)
-faults: $(STAMP)
+faults: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.fault_study --out docs/figures/faults --doc docs/FAULTS.md
 
 # docs/DIAGNOSTICS.md: a dataset of healthy and cracked pinions, its indicators and a
 # baseline classifier (the dataset goes to out/diagnostics; a LocalCluster on 127.0.0.1)
-diagnostics: $(STAMP)
+diagnostics: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.diagnostics_study --data out/diagnostics \
 		--out docs/figures/diagnostics --doc docs/DIAGNOSTICS.md
 
 # layouts/: the Foxglove and PlotJuggler layouts, generated from msgs_doc
-layouts: $(STAMP)
+layouts: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.viewer_layouts layouts
 
 clean:
