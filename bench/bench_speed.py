@@ -4,11 +4,12 @@ worktree of ``--baseline``, alternating, on the same cases.
 Each measurement is a fresh process (the baseline's imports its own tree through
 PYTHONPATH, from a folder outside this checkout, with this venv's packages). It builds
 the case, runs a short warm-up (the compiled kernels load from numba's cache), then
-times ``--duration`` simulated seconds, and reports the wall time and the solver's
-counts. Printed per case: the medians of the real-time factor, their ratio (current /
-baseline), and per simulated second the accepted steps, the right-hand-side
-evaluations of the steps and the output evaluations (one per output sample), with the
-nanoseconds per evaluation (wall / all evaluations).
+times ``--duration`` simulated seconds in five equal windows, and reports the median
+window's wall time (times five: a burst of the machine's noise spoils one window, not
+the run) and the solver's counts over all five. Printed per case: the medians of the
+real-time factor, their ratio (current / baseline), and per simulated second the
+accepted steps, the right-hand-side evaluations of the steps and the output evaluations
+(one per output sample), with the nanoseconds per evaluation (wall / all evaluations).
 
 Cases: the default (present model, friction and fractal on, 1000 rpm, 51.2 kHz), friction
 off, fractal off, the potential-energy model with a 1 mm crack, and the default with the
@@ -41,6 +42,7 @@ CASES = {
 
 RUN_CODE = r"""
 import json, sys, time
+WINDOWS = 5
 from gear_vib_node.params import Params
 from gear_vib_node.simulation import Simulation
 over = json.loads(sys.argv[1]); duration = float(sys.argv[2])
@@ -59,14 +61,17 @@ def step():
 for _ in range(2):  # warm-up: kernels loaded, the first chunk's transient out of the way
     step()
 s0 = sim.solver_stats()
-n = int(round(duration * sim.fs / per))
-t0 = time.perf_counter()
-for _ in range(n):
-    step()
-wall = time.perf_counter() - t0
+n = max(1, int(round(duration * sim.fs / per / WINDOWS)))
+walls = []
+for _ in range(WINDOWS):
+    t0 = time.perf_counter()
+    for _ in range(n):
+        step()
+    walls.append(time.perf_counter() - t0)
 s1 = sim.solver_stats()
-print(json.dumps({"wall": wall, "simulated": n * per / sim.fs, "samples": n * per,
-                  "steps": s1["steps"] - s0["steps"],
+walls.sort()
+print(json.dumps({"wall": walls[WINDOWS // 2] * WINDOWS, "simulated": WINDOWS * n * per / sim.fs,
+                  "samples": WINDOWS * n * per, "steps": s1["steps"] - s0["steps"],
                   "nfev": s1["rhs_evaluations"] - s0["rhs_evaluations"]}))
 """
 
