@@ -311,7 +311,10 @@ def test_the_node_runs_a_scenario_and_its_condition_shows_the_values(listener, t
     path.write_text("end: stop\nsteps:\n  - at: 0.0\n    set: {operating.speed_rpm: 600}\n"
                     "  - at: 0.52\n    set: {operating.speed_rpm: 1200}\n"
                     "  - at: 1.5\n    hold: true\n")
-    node = NodeProcess("realtime.factor=3", "qos.condition.depth=100", "output.chunk_s=0.05",
+    # factor 1: the run lasts 1.5 s of wall time, time enough for discovery to match this
+    # subscriber before the change at 0.52 s even on a loaded machine (at factor 3 the
+    # whole run was over in 0.5 s, and twice under load nothing arrived)
+    node = NodeProcess("realtime.factor=1", "qos.condition.depth=100", "output.chunk_s=0.05",
                        args=("run", "--scenario", str(path)))
     try:
         listener.subscribe(Float64MultiArray, node.topic("condition"), reliable=True,
