@@ -89,33 +89,6 @@ def freeze_startup_objects() -> int:
     return gc.get_freeze_count()
 
 
-# glibc's mallopt(M_MMAP_THRESHOLD): allocations from this size on are mapped and unmapped
-M_MMAP_THRESHOLD = -3
-STREAM_MMAP_THRESHOLD = 128 * 1024  # bytes: glibc's initial value
-
-
-def fixed_mmap_threshold() -> bool:
-    """Keep glibc's mmap threshold at its initial 128 kB for the stream; False where the C
-    library is not glibc.
-
-    glibc raises the threshold to the size of each large block freed, up to 32 MB, and
-    from then on serves blocks that size from its heaps. The stream allocates and frees
-    blocks of 0.1-1 MB every chunk (states, channels, messages, compressed MCAP chunks) in
-    several threads, each with its own heap, and those heaps fragmented: the node's memory
-    crept 39 kB/min while recording (2.66 MB in an hour). With the threshold held, the
-    same 21-minute soak grew -0.20 MB (slope +0.3 kB/min against 45 in the hour's first
-    21 minutes). Called after start-up, so that compiling is not affected.
-    """
-    import ctypes
-    import ctypes.util
-
-    try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        return bool(libc.mallopt(M_MMAP_THRESHOLD, STREAM_MMAP_THRESHOLD))
-    except (OSError, AttributeError):
-        return False
-
-
 def warm_up(sim: Simulation) -> None:
     """Compile the solver, the sensor chain and the summary's statistics (or load them
     from numba's cache) on throw-away copies, so that the first chunk of the stream costs
@@ -325,7 +298,6 @@ def run(overrides: dict[str, Any], ros_args: list[str], preset: str | None = Non
         signal.signal(signal.SIGINT, stop)
         signal.signal(signal.SIGTERM, stop)
         freeze_startup_objects()
-        fixed_mmap_threshold()
         node.start()
         print(f"[{node.get_name()}] streaming {', '.join(node.published)} at factor "
               f"{node.params['realtime.factor']:g}; Ctrl-C to stop", file=sys.stderr,
