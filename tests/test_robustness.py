@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 import gear_vib_node
-from gear_vib_node import offline
+from gear_vib_node import heap, offline
 from gear_vib_node.analysis.sweep import Axis, SweepSettings, read_results, run_sweep
 from gear_vib_node.cli import main
 from gear_vib_node.errors import UserError
@@ -953,3 +953,31 @@ def test_status_period_is_off_or_at_least_a_tenth(capsys, tmp_path, value):
     line, _ = cli_refuses(capsys, simulate_argv(tmp_path / "x.npz", "--set",
                                                 f"node.status_period_s={value}"), tmp_path)
     assert "node.status_period_s" in line and "0.1" in line
+
+
+# --- 14. a long-running node's heaps ---------------------------------------------------------
+
+
+def _rss_bytes() -> int:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) * 1024
+    raise AssertionError("no VmRSS in /proc/self/status")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or heap._libc() is None,
+                    reason="malloc_trim is glibc's")
+def test_trim_heaps_returns_the_free_pages_inside_a_fragmented_heap():
+    """Blocks freed below a live one stay resident until trim_heaps hands them back: 42 MB
+    of 64 kB holes, every eighth block kept, drop by more than 20 MB."""
+    page = 4096
+    blocks = [bytearray(65536) for _ in range(800)]
+    for b in blocks:
+        b[::page] = b"\x01" * (len(b) // page)  # touched: resident, whatever calloc did
+    kept = blocks[7::8]  # the free ones lie between live ones: not at the top of a heap
+    del blocks, b
+    before = _rss_bytes()
+    assert heap.trim_heaps()
+    released = before - _rss_bytes()
+    assert released > 20_000_000, released
+    assert len(kept) == 100

@@ -40,6 +40,7 @@ from std_msgs.msg import Float64MultiArray
 
 from gear_vib_node.errors import UserError
 from gear_vib_node.health import Errors, Reporter
+from gear_vib_node.heap import TRIM_PERIOD_S, trim_heaps
 from gear_vib_node.layouts import RECORDED_ONLY, load_topics, published_topics
 from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.model.feasibility import check as check_feasible
@@ -132,6 +133,8 @@ class GearVibNode(Node):
                           clock=steady)
         if params["node.status_period_s"] > 0:
             self.create_timer(params["node.status_period_s"], self._print_status, clock=steady)
+        # a long-running stream: hand its heaps' free pages back, see heap.trim_heaps
+        self.create_timer(TRIM_PERIOD_S, trim_heaps, clock=steady)
 
     @property
     def params(self) -> Params:
