@@ -54,6 +54,7 @@ class TopicSpec:
         return {"spectrum": "frequency", "condition": "change", "pulses": "pulse"}.get(
             self.kind, "sample")
 
+    @cache  # noqa: B019 - a frozen spec of the contract, one per topic
     def column_label(self) -> str:
         """dim[1] label: channel names with units."""
         return label(self.channels)

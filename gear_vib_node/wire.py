@@ -17,6 +17,7 @@ start on the Unix epoch (ns) plus the simulation time t (s) of the sample.
 
 from __future__ import annotations
 
+import functools
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -105,13 +106,24 @@ class _Writer:
 def encode_multiarray(dims: Sequence[tuple[str, int, int]], rows: np.ndarray) -> bytes:
     """CDR of a std_msgs/Float64MultiArray: layout dims [(label, size, stride)], data
     offset 0, and the values of ``rows`` in C order."""
+    values = np.ascontiguousarray(rows, dtype="<f8")
+    return b"".join((_multiarray_head(tuple(map(tuple, dims)), values.size),
+                     values.tobytes()))
+
+
+@functools.lru_cache(maxsize=256)
+def _multiarray_head(dims: tuple[tuple[str, int, int], ...], count: int) -> bytes:
+    """Everything of a Float64MultiArray before its values, up to the 8-byte alignment of
+    the first one. A stream's topics repeat the same few layouts chunk after chunk, and
+    packing the labels field by field cost as much as the rest of the message."""
     w = _Writer()
     w.raw("I", len(dims))
     for label, size, stride in dims:
         w.string(label)
         w.raw("II", size, stride)
     w.raw("I", 0)  # data_offset
-    w.doubles(np.ascontiguousarray(rows, dtype="<f8").ravel())
+    w.raw("I", count)
+    w._align(8)
     return w.bytes()
 
 
