@@ -22,25 +22,35 @@ def _window(n: int) -> tuple[np.ndarray, float]:
 
 def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
     """(frequencies in Hz, amplitudes) of the columns of ``x`` (samples x channels)."""
-    n = x.shape[0]
+    f, amp = channel_spectra(np.ascontiguousarray(np.asarray(x, dtype=float).T), fs)
+    return f, amp.T
+
+
+def channel_spectra(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """(frequencies in Hz, amplitudes (channels x bins)) of the rows of ``x`` (channels x
+    samples, each row one channel's samples: every step reads memory in order)."""
+    n = x.shape[1]
     w, scale = _window(n)
-    xw = (x - x.mean(axis=0)) * w[:, None]
-    amp = np.abs(np.fft.rfft(xw, axis=0)) * scale
-    amp[0] *= 0.5
+    xw = x - x.mean(axis=1, keepdims=True)
+    xw *= w  # in place: numpy's elision of the temporary in (x - mean) * w cost 0.3 ms
+    amp = np.abs(np.fft.rfft(xw, axis=1))
+    amp *= scale
+    amp[:, 0] *= 0.5
     if n % 2 == 0:
-        amp[-1] *= 0.5
+        amp[:, -1] *= 0.5
     return np.fft.rfftfreq(n, 1.0 / fs), amp
 
 
 class SpectrumBuffer:
-    """The last ``length`` samples of some channels, as a ring buffer."""
+    """The last ``length`` samples of some channels, as a ring buffer (channel-major: each
+    channel's window is one contiguous row for the FFT)."""
 
     def __init__(self, length: int, n_channels: int, fs: float):
         self.length = length
         self.fs = fs
-        self._buf = np.zeros((length, n_channels))
+        self._buf = np.zeros((n_channels, length))
         self._filled = 0
-        self._head = 0  # next row to write
+        self._head = 0  # next sample to write
 
     @property
     def ready(self) -> bool:
@@ -53,19 +63,22 @@ class SpectrumBuffer:
         n = rows.shape[0]
         end = self._head + n
         if end <= self.length:
-            self._buf[self._head:end] = rows
+            self._buf[:, self._head:end] = rows.T
         else:
             split = self.length - self._head
-            self._buf[self._head:] = rows[:split]
-            self._buf[: n - split] = rows[split:]
+            self._buf[:, self._head:] = rows[:split].T
+            self._buf[:, : n - split] = rows[split:].T
         self._head = end % self.length
         self._filled = min(self.length, self._filled + n)
 
     def window(self) -> np.ndarray:
-        """The buffered samples in time order."""
-        return np.roll(self._buf, -self._head, axis=0)
+        """The buffered samples in time order (samples x channels)."""
+        return np.roll(self._buf, -self._head, axis=1).T
 
     def spectrum(self) -> np.ndarray:
         """Rows ``[frequency, amp_1, ..., amp_n]`` for the current window."""
-        f, amp = amplitude_spectrum(self.window(), self.fs)
-        return np.column_stack([f, amp])
+        f, amp = channel_spectra(np.roll(self._buf, -self._head, axis=1), self.fs)
+        out = np.empty((f.size, 1 + amp.shape[0]))
+        out[:, 0] = f
+        out[:, 1:] = amp.T
+        return out
