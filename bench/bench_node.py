@@ -2,6 +2,7 @@
 
 Run inside a loopback-only network namespace (``make bench`` does). Prints, in one run:
 - the bare solver's real-time factor (same chunking as the node, in this process);
+- what a second busy thread leaves of it (two solvers at once, in two threads);
 - the node's throughput at factor 0 (simulated s per wall s, from the time column a real
   subscriber in this process receives) and its ratio to the bare solver;
 - at factor 1 over ``--paced-s`` seconds: publication jitter p50/p99 (the node's own
@@ -47,6 +48,42 @@ def bare_solver_rtf(seconds: float, repeats: int = 3) -> float:
             sim.run_for(0.05)
         factors.append(seconds / (time.perf_counter() - t0))
     return statistics.median(factors)
+
+
+def parallel_share(seconds: float = 4.0) -> float:
+    """What a second busy thread leaves of the first: the real-time factor of each of two
+    solvers run at once in two threads (the compiled solver releases the GIL), as a
+    fraction of one run alone (median of 3 alternations). The node computes in one
+    thread and publishes in another, so this bounds its rate at factor 0 against the
+    bare solver's: on a machine of two full cores it is near 1."""
+    import threading
+
+    from gear_vib_node.params import Params
+    from gear_vib_node.simulation import Simulation
+
+    sims = [Simulation(Params.resolve()) for _ in range(2)]
+    for sim in sims:
+        sim.run_for(0.05)
+    chunks = int(round(seconds / 0.05))
+
+    def run(sim: Simulation, out: list[float]) -> None:
+        t0 = time.perf_counter()
+        for _ in range(chunks):
+            sim.run_for(0.05)
+        out.append(seconds / (time.perf_counter() - t0))
+
+    shares = []
+    for _ in range(3):
+        alone: list[float] = []
+        run(sims[0], alone)
+        both: list[float] = []
+        threads = [threading.Thread(target=run, args=(sim, both)) for sim in sims]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        shares.append(statistics.mean(both) / alone[0])
+    return statistics.median(shares)
 
 
 def cpu_seconds(pid: int) -> float:
@@ -169,8 +206,11 @@ def main() -> None:
         print("gear_vib_node node benchmark (defaults: present model, friction + fractal, "
               "1000 rpm, 51.2 kHz, 0.05 s chunks)")
         bare = bare_solver_rtf(10.0)
+        share = parallel_share()
         fast = node_rtf_factor0(args.fast_s)
         print(f"bare solver real-time factor (median of 3 x 10 s): {bare:.1f}x")
+        print(f"two solvers at once, in two threads: each at {100 * share:.0f} % of one "
+              f"alone (the ceiling of computing beside publishing on this machine)")
         print(f"node at factor 0, throughput seen by a subscriber: {fast:.1f}x "
               f"= {100 * fast / bare:.0f} % of the bare solver")
         paced = node_paced(args.paced_s)
