@@ -981,3 +981,40 @@ def test_trim_heaps_returns_the_free_pages_inside_a_fragmented_heap():
     released = before - _rss_bytes()
     assert released > 20_000_000, released
     assert len(kept) == 100
+
+
+_HOLD_PROBE = """
+import sys
+from pathlib import Path
+from gear_vib_node import heap
+
+def rss():
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) * 1024
+
+big = bytearray(8 << 20)
+del big  # glibc now serves blocks up to 8 MB from its heaps (its dynamic threshold)
+if sys.argv[1] == "held":
+    assert heap.hold_mmap_threshold()
+blocks = [bytearray(200_000) for _ in range(200)]
+for b in blocks:
+    b[::4096] = b"\\x01" * len(range(0, len(b), 4096))
+before = rss()
+del blocks[::2], b  # every other block: holes between live ones
+print(before - rss())
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or heap._libc() is None,
+                    reason="mallopt is glibc's")
+def test_held_mmap_threshold_returns_freed_blocks_at_once():
+    """With the threshold held, 200 kB blocks freed between live ones go back to the
+    system at once (20 MB of them); with glibc's raised threshold they stay resident."""
+    def released(mode: str) -> int:
+        out = subprocess.run([sys.executable, "-c", _HOLD_PROBE, mode], check=True,
+                             capture_output=True, text=True)
+        return int(out.stdout.strip())
+
+    assert released("held") > 15_000_000
+    assert released("dynamic") < 5_000_000

@@ -40,7 +40,7 @@ from std_msgs.msg import Float64MultiArray
 
 from gear_vib_node.errors import UserError
 from gear_vib_node.health import Errors, Reporter
-from gear_vib_node.heap import TRIM_PERIOD_S, trim_heaps
+from gear_vib_node.heap import TRIM_PERIOD_S, hold_mmap_threshold, trim_heaps
 from gear_vib_node.layouts import RECORDED_ONLY, load_topics, published_topics
 from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.model.feasibility import check as check_feasible
@@ -301,6 +301,7 @@ def run(overrides: dict[str, Any], ros_args: list[str], preset: str | None = Non
         signal.signal(signal.SIGINT, stop)
         signal.signal(signal.SIGTERM, stop)
         freeze_startup_objects()
+        hold_mmap_threshold()
         node.start()
         print(f"[{node.get_name()}] streaming {', '.join(node.published)} at factor "
               f"{node.params['realtime.factor']:g}; Ctrl-C to stop", file=sys.stderr,
