@@ -995,8 +995,7 @@ def rss():
 
 big = bytearray(8 << 20)
 del big  # glibc now serves blocks up to 8 MB from its heaps (its dynamic threshold)
-if sys.argv[1] == "held":
-    assert heap.hold_mmap_threshold()
+assert heap.hold_mmap_threshold(int(sys.argv[1]))
 blocks = [bytearray(200_000) for _ in range(200)]
 for b in blocks:
     b[::4096] = b"\\x01" * len(range(0, len(b), 4096))
@@ -1009,12 +1008,13 @@ print(before - rss())
 @pytest.mark.skipif(not sys.platform.startswith("linux") or heap._libc() is None,
                     reason="mallopt is glibc's")
 def test_held_mmap_threshold_returns_freed_blocks_at_once():
-    """With the threshold held, 200 kB blocks freed between live ones go back to the
-    system at once (20 MB of them); with glibc's raised threshold they stay resident."""
-    def released(mode: str) -> int:
-        out = subprocess.run([sys.executable, "-c", _HOLD_PROBE, mode], check=True,
-                             capture_output=True, text=True)
+    """With the threshold held at its 128 kB, 200 kB blocks freed between live ones go
+    back to the system at once (20 MB of them); held at 16 MB (as high as glibc raises
+    its own after a large block), they stay resident."""
+    def released(threshold: int) -> int:
+        out = subprocess.run([sys.executable, "-c", _HOLD_PROBE, str(threshold)],
+                             check=True, capture_output=True, text=True)
         return int(out.stdout.strip())
 
-    assert released("held") > 15_000_000
-    assert released("dynamic") < 5_000_000
+    assert released(heap.STREAM_MMAP_THRESHOLD) > 15_000_000
+    assert released(16 << 20) < 5_000_000
