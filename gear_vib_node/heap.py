@@ -8,8 +8,8 @@ made the node's resident memory creep (39 kB/min over an hour's recording soak):
 - glibc raises its mmap threshold to the size of each large block freed (up to 32 MB),
   and from then on serves blocks that size from the heaps, where they interleave with
   long-lived small objects: the heaps' tops crept up with the fragmentation. Holding the
-  threshold (``hold_mmap_threshold``) keeps every block from 128 kB on mapped and
-  unmapped whole;
+  threshold (``hold_mmap_threshold``, at factors above 0) keeps every block from 128 kB on
+  mapped and unmapped whole;
 - the heaps keep what is freed inside them and return only what lies at their top:
   ``malloc_trim(0)`` (``trim_heaps``, every TRIM_PERIOD_S in the node) hands back every
   free page inside them as well. Without the trim, the held threshold left about 200 MB
@@ -51,6 +51,9 @@ def trim_heaps() -> bool:
 def hold_mmap_threshold(size: int = STREAM_MMAP_THRESHOLD) -> bool:
     """Serve every block from ``size`` bytes on by its own mapping, at a threshold glibc
     no longer raises; True if set. Called once the node has started, so that compiling
-    and loading are served as glibc would."""
+    and loading are served as glibc would, and only for a paced stream: each mapping is
+    faulted in afresh, which cost the node at factor 0 about a fifth of its rate (14.4x
+    and 16.7x without against 13.0x and 10.6x with, alternating), while at factor 1 it
+    costs nothing that shows (15-17 % of one core either way)."""
     libc = _libc()
     return bool(libc.mallopt(M_MMAP_THRESHOLD, size)) if libc is not None else False

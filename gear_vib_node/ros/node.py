@@ -301,7 +301,8 @@ def run(overrides: dict[str, Any], ros_args: list[str], preset: str | None = Non
         signal.signal(signal.SIGINT, stop)
         signal.signal(signal.SIGTERM, stop)
         freeze_startup_objects()
-        hold_mmap_threshold()
+        if node.params["realtime.factor"] > 0.0:  # paced: see heap.hold_mmap_threshold
+            hold_mmap_threshold()
         node.start()
         print(f"[{node.get_name()}] streaming {', '.join(node.published)} at factor "
               f"{node.params['realtime.factor']:g}; Ctrl-C to stop", file=sys.stderr,
