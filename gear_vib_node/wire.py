@@ -115,7 +115,7 @@ def encode_multiarray(dims: Sequence[tuple[str, int, int]], rows: np.ndarray) ->
 def _multiarray_head(dims: tuple[tuple[str, int, int], ...], count: int) -> bytes:
     """Everything of a Float64MultiArray before its values, up to the 8-byte alignment of
     the first one. A stream's topics repeat the same few layouts chunk after chunk, and
-    packing the labels field by field cost as much as the rest of the message."""
+    packing the labels field by field took about a fifth of serialising a chunk."""
     w = _Writer()
     w.raw("I", len(dims))
     for label, size, stride in dims:
