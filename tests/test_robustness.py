@@ -968,7 +968,7 @@ def _rss_bytes() -> int:
 @pytest.mark.skipif(not sys.platform.startswith("linux") or heap._libc() is None,
                     reason="malloc_trim is glibc's")
 def test_trim_heaps_returns_the_free_pages_inside_a_fragmented_heap():
-    """Blocks freed below a live one stay resident until trim_heaps hands them back: 42 MB
+    """Blocks freed below a live one stay resident until trim_heaps hands them back: 46 MB
     of 64 kB holes, every eighth block kept, drop by more than 20 MB."""
     page = 4096
     blocks = [bytearray(65536) for _ in range(800)]
@@ -980,7 +980,7 @@ def test_trim_heaps_returns_the_free_pages_inside_a_fragmented_heap():
     assert heap.trim_heaps()
     released = before - _rss_bytes()
     assert released > 20_000_000, released
-    assert len(kept) == 100
+    assert len(kept) == 100  # the live blocks stayed live through the trim
 
 
 _HOLD_PROBE = """
@@ -993,8 +993,6 @@ def rss():
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) * 1024
 
-big = bytearray(8 << 20)
-del big  # glibc now serves blocks up to 8 MB from its heaps (its dynamic threshold)
 assert heap.hold_mmap_threshold(int(sys.argv[1]))
 blocks = [bytearray(200_000) for _ in range(200)]
 for b in blocks:
