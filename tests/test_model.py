@@ -11,7 +11,7 @@ from conftest import run
 from scipy.signal import find_peaks
 
 from gear_vib_node.model.backlash import fractal_waves
-from gear_vib_node.model.equations import geometry_of, mesh_projection
+from gear_vib_node.model.equations import geometry_of, mesh_projection, workspace
 from gear_vib_node.model.friction import line_friction
 from gear_vib_node.model.geometry import centre_geometry
 from gear_vib_node.params import Params
@@ -234,7 +234,7 @@ def test_friction_reverses_across_the_pitch_point():
     rho_pitch = om2 * dist / (om1 + om2)
     sig, lo, hi = np.zeros(1), np.zeros(1), np.array([0.01])
     args = (0.0, 0.0, 1.0, dist, om1, om2, 0.0, np.array([4.0]), np.array([3e4]), 0.014, 0.02,
-            0.005, 0.0, 0.2)
+            0.005, 0.0, 0.2, workspace().pts)
     sig[0] = rho_pitch - 0.004  # rho1 from rho_pitch - 4 mm, zero helix extent
     before = line_friction(1, sig, lo, hi, *args)
     sig[0] = rho_pitch + 0.004

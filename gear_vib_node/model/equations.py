@@ -31,7 +31,13 @@ from gear_vib_node.model.backlash import (
     fractal_table,
     fractal_waves,
 )
-from gear_vib_node.model.friction import bk_log_load, bk_prefactor, line_friction
+from gear_vib_node.model.friction import (
+    MAX_POINTS_PER_LINE,
+    N_PT_ROWS,
+    bk_log_load,
+    bk_prefactor,
+    line_friction,
+)
 from gear_vib_node.model.geometry import Geometry, centre_geometry, involute
 from gear_vib_node.model.jit import kernel
 from gear_vib_node.model.potential_energy import (
@@ -105,11 +111,13 @@ class Workspace(NamedTuple):
     entry: np.ndarray
     wl: np.ndarray
     ll: np.ndarray
+    pts: np.ndarray  # friction's quadrature points (friction.line_friction)
 
 
 def workspace() -> Workspace:
     """A fresh Workspace (one per integrator: kernels write into it)."""
-    return Workspace(*(np.zeros(MAX_LINES) for _ in range(len(Workspace._fields))))
+    per_line = [np.zeros(MAX_LINES) for _ in range(len(Workspace._fields) - 1)]
+    return Workspace(*per_line, np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)))
 
 
 def geometry_of(params: Params) -> Geometry:
@@ -526,7 +534,8 @@ def rhs(t, y, m, ws, dydt, aux, channels):
                     ws)
         ff, tf1, tf2, mu = line_friction(
             n, ws.sig, ws.wlo, ws.whi, rho_a, p[P.TAN_BB], p[P.COS_BB], dist_t, om1, om2, vO,
-            ws.ll, ws.wl, p[P.BKPREF], p[P.VMIN], p[P.VEPS], p[P.MUMIN], p[P.MUMAX])
+            ws.ll, ws.wl, p[P.BKPREF], p[P.VMIN], p[P.VEPS], p[P.MUMIN], p[P.MUMAX],
+            ws.pts)
 
     # generalised forces on the pinion (the gear's are opposite, but for u2)
     qx = -fm * gLx - ff * gOx

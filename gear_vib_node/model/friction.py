@@ -48,18 +48,11 @@ def bk_log_load(w_load, nu0):
 
 
 @kernel(inline=True)
-def bk_mu(log_load, vs, vr, pref_e, v_min, mu_min, mu_max):
-    """Benedict-Kelley mu at sliding speed vs and entraining speed vr (m/s).
-
-    ``log_load`` is ``bk_log_load``, which is the same along all lines; ``pref_e`` is
-    the roughness prefactor times LOG10_E (the logarithms here are natural).
-    """
-    avs = abs(vs)
-    if avs < v_min:
-        avs = v_min
-    if vr < MIN_ENTRAINING_SPEED:
-        vr = MIN_ENTRAINING_SPEED
-    mu = pref_e * (log_load - np.log(avs * vr * vr))
+def bk_mu(log_load, log_speeds, pref_e, mu_min, mu_max):
+    """Benedict-Kelley mu, clamped to [mu_min, mu_max], from the load term ``log_load``
+    (``bk_log_load``) and the speed term ``log_speeds`` = ln ``bk_speeds``; ``pref_e`` is
+    the roughness prefactor times LOG10_E (the logarithms here are natural)."""
+    mu = pref_e * (log_load - log_speeds)
     if mu < mu_min:
         return mu_min
     if mu > mu_max:
@@ -86,9 +79,16 @@ def smooth_sign(v, inv_eps):
     return r if x >= 0.0 else -r
 
 
+# quadrature points a call can hold: two pieces of two points on each line
+MAX_POINTS_PER_LINE = 4
+# rows of the points' scratch array
+PT_LOG, PT_RHO, PT_VS, PT_DL, PT_LINE = range(5)
+N_PT_ROWS = 5
+
+
 @kernel(inline=True)  # inside the right-hand side: a call costs ~10 ns
 def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, vo,
-                  log_load, w_load, pref, v_min, v_eps, mu_min, mu_max):
+                  log_load, w_load, pref, v_min, v_eps, mu_min, mu_max, pts):
     """Friction on all contact lines (one tooth pair each).
 
     rho1 = rho_a + sigma + w tan(beta_b) is the distance from the pinion's base tangent
@@ -98,23 +98,26 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, v
     and ``log_load[j]`` its ``bk_log_load``: the same on every line when the load is
     shared by length, each pair's own when it is shared by stiffness.
     V_s = om1 rho1 - om2 rho2 + vo; V_r = om1 rho1 + om2 rho2.
+    ``pts`` (N_PT_ROWS x MAX_POINTS_PER_LINE * lines) is scratch for the points.
+
+    In three passes: the points, their logarithms, the sums. The logarithms are calls of
+    libm, which save every live floating-point register around them (all are the
+    caller's), and in one loop with the points' other work the calls spilled and
+    reloaded a dozen values each; alone in their loop they keep nothing live. The sums
+    run in the same order as in one pass, so the result is the same to the last bit.
 
     Returns (F_f, T_f1, T_f2, mu_mean): net friction force along the sliding direction (N),
     the friction moments on pinion and gear (N*m) and the length-averaged mu.
     """
-    f_tot = 0.0
-    t1 = 0.0
-    mu_len = 0.0
-    len_tot = 0.0
     om_sum = om1 + om2
     om_diff = om1 - om2
-    pref_e = pref * LOG10_E
     inv_cos = 1.0 / cos_bb
-    inv_eps = 1.0 / v_eps
     # V_s = om_sum (rho1 - rho_star) is linear in rho1 and vanishes at rho_star;
     # V_r = om_diff rho1 + om2 dist_t
     rho_star = (om2 * dist_t - vo) / om_sum if om_sum > 0.0 else 0.0
     vr0 = om2 * dist_t
+    len_tot = 0.0
+    k = 0
     for j in range(n):
         base = rho_a + sig[j]
         a = w_lo[j]
@@ -124,8 +127,6 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, v
             cut = min(max(w_star, a), b)
         else:
             cut = b
-        ll = log_load[j]
-        wl = w_load[j]
         len_tot += (b - a) * inv_cos
         for piece in range(2):
             lo = a if piece == 0 else cut
@@ -136,13 +137,46 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, v
             for g in range(_GX.size):
                 rho1 = base + (lo + _GX[g] * span) * tan_bb
                 vs = om_sum * (rho1 - rho_star)
-                vr = om_diff * rho1 + vr0
-                mu = bk_mu(ll, vs, vr, pref_e, v_min, mu_min, mu_max)
-                dl = _GW[g] * span * inv_cos
-                fd = mu * wl * smooth_sign(vs, inv_eps) * dl
-                f_tot += fd
-                t1 += fd * rho1
-                mu_len += mu * dl
+                pts[PT_LOG, k] = bk_speeds(vs, om_diff * rho1 + vr0, v_min)
+                pts[PT_RHO, k] = rho1
+                pts[PT_VS, k] = vs
+                pts[PT_DL, k] = _GW[g] * span * inv_cos
+                pts[PT_LINE, k] = j
+                k += 1
+    for i in range(k):
+        pts[PT_LOG, i] = np.log(pts[PT_LOG, i])
+    return friction_sums(k, pts, dist_t, len_tot, log_load, w_load, pref * LOG10_E,
+                         1.0 / v_eps, mu_min, mu_max)
+
+
+@kernel(inline=True)
+def bk_speeds(vs, vr, v_min):
+    """|V_s| V_r^2 with both speeds floored (m^3/s^3): the argument of the speed term of
+    the Benedict-Kelley logarithm."""
+    avs = abs(vs)
+    if avs < v_min:
+        avs = v_min
+    if vr < MIN_ENTRAINING_SPEED:
+        vr = MIN_ENTRAINING_SPEED
+    return avs * vr * vr
+
+
+@kernel(inline=True)
+def friction_sums(k, pts, dist_t, len_tot, log_load, w_load, pref_e, inv_eps, mu_min,
+                  mu_max):
+    """The sums of ``line_friction`` over its ``k`` points, whose speed logarithms are
+    in ``pts``: (F_f, T_f1, T_f2, mu_mean), as it returns them."""
+    f_tot = 0.0
+    t1 = 0.0
+    mu_len = 0.0
+    for i in range(k):
+        j = int(pts[PT_LINE, i])
+        mu = bk_mu(log_load[j], pts[PT_LOG, i], pref_e, mu_min, mu_max)
+        dl = pts[PT_DL, i]
+        fd = mu * w_load[j] * smooth_sign(pts[PT_VS, i], inv_eps) * dl
+        f_tot += fd
+        t1 += fd * pts[PT_RHO, i]
+        mu_len += mu * dl
     # the moment arm about the gear is rho2 = dist_t - rho1 at every point
     t2 = dist_t * f_tot - t1
     mu_mean = mu_len / len_tot if len_tot > 0.0 else 0.0
