@@ -233,8 +233,9 @@ def test_friction_reverses_across_the_pitch_point():
     om1, om2, dist = 100.0, 50.0, 0.03
     rho_pitch = om2 * dist / (om1 + om2)
     sig, lo, hi = np.zeros(1), np.zeros(1), np.array([0.01])
-    args = (0.0, 0.0, 1.0, dist, om1, om2, 0.0, np.array([4.0]), np.array([3e4]), 0.014, 0.02,
-            0.005, 0.0, 0.2, workspace().pts)
+    ws = workspace()
+    args = (0.0, 0.0, 1.0, dist, om1, om2, 0.0, 3e4, 4.0, False, ws.share, ws.ll, ws.wl, 0.014,
+            0.02, 0.005, 0.0, 0.2, ws.pts)
     sig[0] = rho_pitch - 0.004  # rho1 from rho_pitch - 4 mm, zero helix extent
     before = line_friction(1, sig, lo, hi, *args)
     sig[0] = rho_pitch + 0.004

@@ -34,7 +34,6 @@ from gear_vib_node.model.backlash import (
 from gear_vib_node.model.friction import (
     MAX_POINTS_PER_LINE,
     N_PT_ROWS,
-    bk_log_load,
     bk_prefactor,
     line_friction,
 )
@@ -102,7 +101,9 @@ class Packed(NamedTuple):
 
 class Workspace(NamedTuple):
     """Scratch arrays of one integrator, one entry per tooth pair in the zone of action:
-    line position, face span, stiffness, entry count, load per length and its log."""
+    line position, face span, stiffness, entry count, load per length, its log and its
+    share by stiffness; and friction's quadrature points (``pts``, friction.N_PT_ROWS
+    rows)."""
 
     sig: np.ndarray
     wlo: np.ndarray
@@ -111,7 +112,8 @@ class Workspace(NamedTuple):
     entry: np.ndarray
     wl: np.ndarray
     ll: np.ndarray
-    pts: np.ndarray  # friction's quadrature points (friction.line_friction)
+    share: np.ndarray
+    pts: np.ndarray
 
 
 def workspace() -> Workspace:
@@ -530,12 +532,13 @@ def rhs(t, y, m, ws, dydt, aux, channels):
         # the pairs share the load by their secant stiffness (their tangent one for whole
         # flanks): F_j / F = k_j / sum k_j
         k_secant = k_m - gap / (dL - b) if gap > 0.0 else k_m
-        share_loads(n, fm, ell, k_secant, pe and p[P.MEANK] < 0.5, p[P.COS_BB], p[P.NU0],
-                    ws)
+        by_stiffness = pe and p[P.MEANK] < 0.5
+        if by_stiffness:
+            stiffness_shares(n, ell, k_secant, p[P.COS_BB], ws)
         ff, tf1, tf2, mu = line_friction(
             n, ws.sig, ws.wlo, ws.whi, rho_a, p[P.TAN_BB], p[P.COS_BB], dist_t, om1, om2, vO,
-            ws.ll, ws.wl, p[P.BKPREF], p[P.VMIN], p[P.VEPS], p[P.MUMIN], p[P.MUMAX],
-            ws.pts)
+            abs(fm) / ell, p[P.NU0], by_stiffness, ws.share, ws.ll, ws.wl, p[P.BKPREF],
+            p[P.VMIN], p[P.VEPS], p[P.MUMIN], p[P.MUMAX], ws.pts)
 
     # generalised forces on the pinion (the gear's are opposite, but for u2)
     qx = -fm * gLx - ff * gOx
@@ -609,40 +612,14 @@ def eccentric_offset(th1, om1, u2, v2, p):
 
 
 @kernel(inline=True)
-def share_loads(n, fm, ell, k_m, by_stiffness, cos_bb, nu0, ws):
-    """The load per unit length W' of each pair in contact, and its Benedict-Kelley log,
-    into ``ws.wl`` and ``ws.ll``: shared by length (one W' on every line) for the
-    contact-line model, by stiffness for the potential-energy model (equal deflection:
-    pair j carries F k_j / k_m over its own length, uniformly along it)."""
-    if not by_stiffness:
-        w_load = abs(fm) / ell
-        log_load = bk_log_load(w_load, nu0)
-        for j in range(n):
-            ws.wl[j] = w_load
-            ws.ll[j] = log_load
-        return
-    # W'_j = W' r_j with W' = F / ell the contact-line model's load per length and r_j
-    # = (k_j / len_j) / (k_m / ell) near 1, so ln W'_j = ln W' + ln r_j, with ln r_j by
-    # the series of atanh where it converges fast (one logarithm per evaluation, as for
-    # the contact-line model)
-    w_mean = abs(fm) / ell
-    log_mean = bk_log_load(w_mean, nu0)
+def stiffness_shares(n, ell, k_m, cos_bb, ws):
+    """How the pairs in contact share the load by stiffness, into ``ws.share``: pair j
+    carries F k_j / k_m over its own length, uniformly along it (equal deflection), so
+    its load per length is W' r_j, with W' = F / ell the contact-line model's and
+    r_j = (k_j / len_j) / (k_m / ell) near 1 (friction.line_loads)."""
     per_length = ell / k_m if k_m > 0.0 else 0.0
     for j in range(n):
-        r = ws.kline[j] * per_length * cos_bb / (ws.whi[j] - ws.wlo[j])
-        ws.wl[j] = w_mean * r
-        ws.ll[j] = log_mean + log_near_one(r) if r > 0.0 else 0.0
-
-
-@kernel(inline=True)
-def log_near_one(r):
-    """ln(r) for r > 0: 2 atanh(u) with u = (r - 1)/(r + 1) by its series where |u| < 0.1
-    (five terms: exact to 1e-12), np.log elsewhere."""
-    u = (r - 1.0) / (r + 1.0)
-    if abs(u) >= 0.1:
-        return np.log(r)
-    u2 = u * u
-    return 2.0 * u * (1.0 + u2 * (1.0 / 3.0 + u2 * (0.2 + u2 * (1.0 / 7.0 + u2 / 9.0))))
+        ws.share[j] = ws.kline[j] * per_length * cos_bb / (ws.whi[j] - ws.wlo[j])
 
 
 @kernel(inline=True)

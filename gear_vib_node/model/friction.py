@@ -82,29 +82,31 @@ def smooth_sign(v, inv_eps):
 # quadrature points a call can hold: two pieces of two points on each line
 MAX_POINTS_PER_LINE = 4
 # rows of the points' scratch array
-PT_LOG, PT_RHO, PT_VS, PT_DL, PT_LINE = range(5)
-N_PT_ROWS = 5
+PT_LOG, PT_RHO, PT_VS, PT_DL, PT_LINE, PT_SIGN = range(6)
+N_PT_ROWS = 6
 
 
 @kernel(inline=True)  # inside the right-hand side: a call costs ~10 ns
 def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, vo,
-                  log_load, w_load, pref, v_min, v_eps, mu_min, mu_max, pts):
+                  w_mean, nu0, by_stiffness, share, log_load, w_load, pref, v_min, v_eps,
+                  mu_min, mu_max, pts):
     """Friction on all contact lines (one tooth pair each).
 
     rho1 = rho_a + sigma + w tan(beta_b) is the distance from the pinion's base tangent
     point along the line of action (m), rho2 = dist_t - rho1; om1, om2 the pinion and gear
     speeds (rad/s, each positive in its own sense of rotation); vo the off-line-of-action
-    vibration velocity (m/s); ``w_load[j]`` the load per unit length W' on line j (N/m)
-    and ``log_load[j]`` its ``bk_log_load``: the same on every line when the load is
-    shared by length, each pair's own when it is shared by stiffness.
+    vibration velocity (m/s).
     V_s = om1 rho1 - om2 rho2 + vo; V_r = om1 rho1 + om2 rho2.
-    ``pts`` (N_PT_ROWS x MAX_POINTS_PER_LINE * lines) is scratch for the points.
+    The load per unit length is W' = ``w_mean`` (N/m) on every line, or, ``by_stiffness``,
+    W'_j = w_mean r_j with r_j = ``share[j]`` (``line_loads``); nu0 in cP. ``log_load``
+    and ``w_load`` (per line) and ``pts`` (N_PT_ROWS x MAX_POINTS_PER_LINE per line) are
+    scratch.
 
-    In three passes: the points, their logarithms, the sums. The logarithms are calls of
-    libm, which save every live floating-point register around them (all are the
-    caller's), and in one loop with the points' other work the calls spilled and
-    reloaded a dozen values each; alone in their loop they keep nothing live. The sums
-    run in the same order as in one pass, so the result is the same to the last bit.
+    In three passes: the points, their logarithms and signs, the sums. The logarithms
+    and the signs' exponentials are calls of libm, which save every live floating-point
+    register around them (all are the caller's); among the points' other work the calls
+    spilled and reloaded a dozen values each, alone in their loop they keep nothing live.
+    The sums run in the same order as in one pass, so the result is the same to the bit.
 
     Returns (F_f, T_f1, T_f2, mu_mean): net friction force along the sliding direction (N),
     the friction moments on pinion and gear (N*m) and the length-averaged mu.
@@ -143,10 +145,13 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, v
                 pts[PT_DL, k] = _GW[g] * span * inv_cos
                 pts[PT_LINE, k] = j
                 k += 1
+    inv_eps = 1.0 / v_eps
     for i in range(k):
         pts[PT_LOG, i] = np.log(pts[PT_LOG, i])
+        pts[PT_SIGN, i] = smooth_sign(pts[PT_VS, i], inv_eps)
+    line_loads(n, bk_log_load(w_mean, nu0), w_mean, by_stiffness, share, log_load, w_load)
     return friction_sums(k, pts, dist_t, len_tot, log_load, w_load, pref * LOG10_E,
-                         1.0 / v_eps, mu_min, mu_max)
+                         mu_min, mu_max)
 
 
 @kernel(inline=True)
@@ -162,10 +167,36 @@ def bk_speeds(vs, vr, v_min):
 
 
 @kernel(inline=True)
-def friction_sums(k, pts, dist_t, len_tot, log_load, w_load, pref_e, inv_eps, mu_min,
-                  mu_max):
-    """The sums of ``line_friction`` over its ``k`` points, whose speed logarithms are
-    in ``pts``: (F_f, T_f1, T_f2, mu_mean), as it returns them."""
+def line_loads(n, log_mean, w_mean, by_stiffness, share, log_load, w_load):
+    """Each line's W' (N/m) into ``w_load`` and its ``bk_log_load`` into ``log_load``:
+    the mean's (``w_mean``, ``log_mean``) when the load is shared by length; W' r_j when
+    by stiffness, whose logarithm ln W' + ln r_j takes the series of ``log_near_one``
+    (r_j is near 1), so that an evaluation takes one logarithm of the load either way."""
+    for j in range(n):
+        if not by_stiffness:
+            w_load[j] = w_mean
+            log_load[j] = log_mean
+            continue
+        r = share[j]
+        w_load[j] = w_mean * r
+        log_load[j] = log_mean + log_near_one(r) if r > 0.0 else 0.0
+
+
+@kernel(inline=True)
+def log_near_one(r):
+    """ln(r) for r > 0: 2 atanh(u) with u = (r - 1)/(r + 1) by its series where |u| < 0.1
+    (five terms: exact to 1e-12), np.log elsewhere."""
+    u = (r - 1.0) / (r + 1.0)
+    if abs(u) >= 0.1:
+        return np.log(r)
+    u2 = u * u
+    return 2.0 * u * (1.0 + u2 * (1.0 / 3.0 + u2 * (0.2 + u2 * (1.0 / 7.0 + u2 / 9.0))))
+
+
+@kernel(inline=True)
+def friction_sums(k, pts, dist_t, len_tot, log_load, w_load, pref_e, mu_min, mu_max):
+    """The sums of ``line_friction`` over its ``k`` points, whose speed logarithms and
+    signs are in ``pts``: (F_f, T_f1, T_f2, mu_mean), as it returns them."""
     f_tot = 0.0
     t1 = 0.0
     mu_len = 0.0
@@ -173,7 +204,7 @@ def friction_sums(k, pts, dist_t, len_tot, log_load, w_load, pref_e, inv_eps, mu
         j = int(pts[PT_LINE, i])
         mu = bk_mu(log_load[j], pts[PT_LOG, i], pref_e, mu_min, mu_max)
         dl = pts[PT_DL, i]
-        fd = mu * w_load[j] * smooth_sign(pts[PT_VS, i], inv_eps) * dl
+        fd = mu * w_load[j] * pts[PT_SIGN, i] * dl
         f_tot += fd
         t1 += fd * pts[PT_RHO, i]
         mu_len += mu * dl
