@@ -144,7 +144,7 @@ def tolerance_vector(atol: float) -> np.ndarray:
     return tol
 
 
-@kernel
+@kernel(inline=True)  # into advance: a call passes y_old, K and out field by field
 def _dense(x, h, y_old, K, out):
     """Fill ``out`` with the dense-output state at fraction x in [0, 1] of a step of size h."""
     x2 = x * x
@@ -272,11 +272,13 @@ def advance(t_out, y, f, y_old, K, sc, ws, m, rtol, atol, max_step, out_y, out_a
                 return STATUS_STEP_UNDERFLOW, k
             _step(t, h, y, f, K, y_new, ytmp, m, ws, aux)
             sc[S_NFEV] += 6
+            # the scaled errors in a loop of their own, which the compiler vectorises (the
+            # divisions four at a time), then their squares summed in order
+            for i in range(n):
+                ytmp[i] = ytmp[i] / (atol[i] + rtol * max(abs(y[i]), abs(y_new[i])))
             err = 0.0
             for i in range(n):
-                scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
-                e = ytmp[i] / scale
-                err += e * e
+                err += ytmp[i] * ytmp[i]
             err = np.sqrt(err / n)
             if not np.isfinite(err):
                 h *= NOT_FINITE_FACTOR
