@@ -1,21 +1,25 @@
 """Speed against a pinned earlier commit, in one run: the current tree beside a git
 worktree of ``--baseline``, alternating, on the same cases.
 
-Each measurement is a fresh process (the baseline's imports its own tree through
-PYTHONPATH, from a folder outside this checkout, with this venv's packages). It builds
-the case, runs a short warm-up (the compiled kernels load from numba's cache), then
-times ``--duration`` simulated seconds in five equal windows, and reports the median
-window's wall time (times five: a burst of the machine's noise spoils one window, not
-the run) and the solver's counts over all five. Printed per case: the medians of the
-real-time factor, their ratio (current / baseline), and per simulated second the
-accepted steps, the right-hand-side evaluations of the steps and the output evaluations
-(one per output sample), with the nanoseconds per evaluation (wall / all evaluations).
+Per case, two worker processes hold a warm simulation each: one imports this tree, the
+other the baseline's worktree (through PYTHONPATH, from a folder outside this checkout,
+with this venv's packages). They build the case, run a warm-up (the compiled kernels
+load from numba's cache), then take turns: one timed window of simulated time at a time,
+the other waiting, in the order A B, B A, A B, ... This machine's speed changes by up to
+2x over seconds; a window is tens of milliseconds, so the two windows of a round see the
+same machine, and the median of the rounds' ratios is the figure (the ratio of the two
+sides' median real-time factors is printed beside it).
+
+Printed per case: the medians of the real-time factor, the median ratio (current /
+baseline) with its quartiles, and per simulated second the accepted steps, the
+right-hand-side evaluations of the steps and the output evaluations (one per output
+sample), with the nanoseconds per evaluation (median window's wall / its evaluations).
 
 Cases: the default (present model, friction and fractal on, 1000 rpm, 51.2 kHz), friction
 off, fractal off, the potential-energy model with a 1 mm crack, and the default with the
 measurement chain (two sensors) run on every chunk.
 
-Usage: python bench/bench_speed.py [--baseline REV] [--repeats 5] [--duration 1.0]
+Usage: python bench/bench_speed.py [--baseline REV] [--windows 40] [--duration 2.0]
 """
 
 from __future__ import annotations
@@ -40,12 +44,12 @@ CASES = {
     "sensor chain on": {"__chain__": True},
 }
 
-RUN_CODE = r"""
+# a worker: builds the case, warms up, says "ready", then times ``n`` chunks per line read
+WORKER_CODE = r"""
 import json, sys, time
-WINDOWS = 5
 from gear_vib_node.params import Params
 from gear_vib_node.simulation import Simulation
-over = json.loads(sys.argv[1]); duration = float(sys.argv[2])
+over = json.loads(sys.argv[1])
 chain_on = over.pop("__chain__", False)
 params = Params.resolve(overrides=over)
 sim = Simulation(params)
@@ -58,31 +62,52 @@ def step():
     c = sim.run_samples(per)
     if chain is not None:
         chain.process(c.first_index, c.states, c.values)
-for _ in range(2):  # warm-up: kernels loaded, the first chunk's transient out of the way
+for _ in range(3):  # warm-up: kernels loaded, the first chunks' transient out of the way
     step()
-s0 = sim.solver_stats()
-n = max(1, int(round(duration * sim.fs / per / WINDOWS)))
-walls = []
-for _ in range(WINDOWS):
+print(json.dumps({"fs": sim.fs, "per": per}), flush=True)
+for line in sys.stdin:
+    n = int(line)
+    s0 = sim.solver_stats()
     t0 = time.perf_counter()
     for _ in range(n):
         step()
-    walls.append(time.perf_counter() - t0)
-s1 = sim.solver_stats()
-walls.sort()
-print(json.dumps({"wall": walls[WINDOWS // 2] * WINDOWS, "simulated": WINDOWS * n * per / sim.fs,
-                  "samples": WINDOWS * n * per, "steps": s1["steps"] - s0["steps"],
-                  "nfev": s1["rhs_evaluations"] - s0["rhs_evaluations"]}))
+    wall = time.perf_counter() - t0
+    s1 = sim.solver_stats()
+    print(json.dumps({"wall": wall, "simulated": n * per / sim.fs, "samples": n * per,
+                      "steps": s1["steps"] - s0["steps"],
+                      "nfev": s1["rhs_evaluations"] - s0["rhs_evaluations"]}), flush=True)
 """
 
 
-def run(tree: Path, case: dict, duration: float) -> dict:
-    """One timed run of ``case`` with the package of ``tree``, in a fresh process."""
-    env = {"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"}
-    out = subprocess.run([sys.executable, "-c", RUN_CODE, json.dumps(case), str(duration)],
-                         cwd=tempfile.gettempdir(), env=env, capture_output=True, text=True,
-                         check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+class Worker:
+    """A warm simulation of one case in its own process, with the package of ``tree``."""
+
+    def __init__(self, tree: Path, case: dict) -> None:
+        env = {"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"}
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", WORKER_CODE, json.dumps(case)], cwd=tempfile.gettempdir(),
+            env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        self.info: dict = {}
+
+    def ready(self) -> dict:
+        """Wait for the warm-up; returns the sample rate (Hz) and samples per chunk."""
+        self.info = self._reply()
+        return self.info
+
+    def window(self, chunks: int) -> dict:
+        """One timed window of ``chunks`` chunks: wall (s), simulated (s) and counts."""
+        self.proc.stdin.write(f"{chunks}\n")
+        return self._reply()
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait(timeout=30)
+
+    def _reply(self) -> dict:
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError(f"worker exited with code {self.proc.wait()}")
+        return json.loads(line)
 
 
 def worktree(rev: str, where: Path) -> Path:
@@ -93,41 +118,75 @@ def worktree(rev: str, where: Path) -> Path:
     return where
 
 
+def alternate(now: Worker, then: Worker, windows: int, chunks: int) -> tuple[list, list]:
+    """``windows`` rounds of one window each, the order swapped every round."""
+    rows_now, rows_then = [], []
+    for i in range(windows):
+        if i % 2 == 0:
+            rows_now.append(now.window(chunks))
+            rows_then.append(then.window(chunks))
+        else:
+            rows_then.append(then.window(chunks))
+            rows_now.append(now.window(chunks))
+    return rows_now, rows_then
+
+
+def rtf(row: dict) -> float:
+    """Real-time factor of one window: simulated s per wall s."""
+    return row["simulated"] / row["wall"]
+
+
 def describe(rows: list[dict]) -> tuple[float, dict]:
-    """(median real-time factor, medians of the counts per simulated second)."""
-    rtf = statistics.median(r["simulated"] / r["wall"] for r in rows)
-    per_s = {k: statistics.median(r[k] / r["simulated"] for r in rows)
-             for k in ("steps", "nfev", "samples")}
-    ns = statistics.median(1e9 * r["wall"] / (r["nfev"] + r["samples"]) for r in rows)
-    per_s["ns_per_eval"] = ns
-    return rtf, per_s
+    """(median real-time factor, the counts per simulated second, ns per evaluation)."""
+    simulated = sum(r["simulated"] for r in rows)
+    per_s = {k: sum(r[k] for r in rows) / simulated for k in ("steps", "nfev", "samples")}
+    per_s["ns_per_eval"] = statistics.median(
+        1e9 * r["wall"] / (r["nfev"] + r["samples"]) for r in rows)
+    return statistics.median(rtf(r) for r in rows), per_s
+
+
+def compare(name: str, base: Path, windows: int, duration: float) -> str:
+    """The printed line of one case."""
+    case = CASES[name]
+    now, then = Worker(ROOT, dict(case)), Worker(base, dict(case))
+    try:
+        info = now.ready()
+        then.ready()
+        chunks = max(1, round(duration * info["fs"] / info["per"] / windows))
+        rows_now, rows_then = alternate(now, then, windows, chunks)
+    finally:
+        now.close()
+        then.close()
+    ratios = sorted(rtf(a) / rtf(b) for a, b in zip(rows_now, rows_then, strict=True))
+    q1, q2, q3 = statistics.quantiles(ratios, n=4)
+    (a, ca), (b, cb) = describe(rows_now), describe(rows_then)
+    return (f"{name:18s} {a:6.2f}x {b:6.2f}x {q2:5.2f}x [{q1:.2f}-{q3:.2f}] {a / b:5.2f}x   "
+            f"{ca['steps']:.0f}/{cb['steps']:.0f}, {ca['nfev']:.0f}/{cb['nfev']:.0f}, "
+            f"{ca['samples']:.0f}/{cb['samples']:.0f}; "
+            f"{ca['ns_per_eval']:.0f}/{cb['ns_per_eval']:.0f} ns")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", default=DEFAULT_BASELINE, help="commit to compare with")
-    ap.add_argument("--repeats", type=int, default=5, help="alternating pairs per case")
-    ap.add_argument("--duration", type=float, default=1.0, help="simulated s per run")
+    ap.add_argument("--windows", type=int, default=40, help="alternating rounds per case")
+    ap.add_argument("--duration", type=float, default=2.0,
+                    help="simulated s per side and case, cut into the windows")
     ap.add_argument("--cases", nargs="*", default=list(CASES), choices=list(CASES))
     args = ap.parse_args()
+    if args.windows < 4 or args.duration <= 0.0:
+        ap.error(f"--windows {args.windows} --duration {args.duration}: allowed windows >= 4 "
+                 "(the quartiles need four) and duration > 0 s")
     rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", args.baseline],
                          capture_output=True, text=True, check=True).stdout.strip()
     base = worktree(rev, Path(tempfile.gettempdir()) / f"gear_vib_baseline_{rev}")
-    print(f"speed: this tree against {rev} ({base}), {args.repeats} alternating pairs of "
-          f"{args.duration:g} simulated s per case")
-    print(f"{'case':18s} {'now':>7s} {'base':>7s} {'ratio':>6s}   per simulated s (now / "
-          "base): steps, step evaluations, output evaluations; ns per evaluation")
+    print(f"speed: this tree against {rev} ({base}), {args.windows} alternating windows "
+          f"of {args.duration / args.windows:g} simulated s per side and case")
+    print(f"{'case':18s} {'now':>7s} {'base':>7s} {'ratio':>6s} {'[quartiles]':11s} "
+          f"{'of med':>6s}   per simulated s (now / base): steps, step evaluations, output "
+          "evaluations; ns per evaluation")
     for name in args.cases:
-        case = CASES[name]
-        now, then = [], []
-        for _ in range(args.repeats):  # alternate: drifts in the machine's speed cancel
-            now.append(run(ROOT, dict(case), args.duration))
-            then.append(run(base, dict(case), args.duration))
-        (a, ca), (b, cb) = describe(now), describe(then)
-        print(f"{name:18s} {a:6.2f}x {b:6.2f}x {a / b:5.2f}x   "
-              f"{ca['steps']:.0f}/{cb['steps']:.0f}, {ca['nfev']:.0f}/{cb['nfev']:.0f}, "
-              f"{ca['samples']:.0f}/{cb['samples']:.0f}; "
-              f"{ca['ns_per_eval']:.0f}/{cb['ns_per_eval']:.0f} ns", flush=True)
+        print(compare(name, base, args.windows, args.duration), flush=True)
 
 
 if __name__ == "__main__":
