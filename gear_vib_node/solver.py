@@ -77,7 +77,7 @@ _P = np.array([
 ])
 
 # slots of the scalar part of the carried state
-S_T, S_H, S_TOLD, S_HLAST, S_STEPS, S_REJECTED, S_NFEV, S_ERRPREV = range(8)
+S_T, S_H, S_TOLD, S_HLAST, S_STEPS, S_REJECTED, S_NFEV, S_LOG_ERRPREV = range(8)
 N_SCALARS = 8
 
 STATUS_OK = 0
@@ -121,7 +121,7 @@ class SolverState:
         scalars[S_TOLD] = t0
         scalars[S_H] = h0
         scalars[S_HLAST] = -1.0  # marks f as not yet evaluated
-        scalars[S_ERRPREV] = FIRST_ERR_PREV
+        scalars[S_LOG_ERRPREV] = np.log(FIRST_ERR_PREV)
         y0 = np.ascontiguousarray(y0, dtype=np.float64)
         return cls(y=y0.copy(), f=np.zeros(N_STATE), y_old=y0.copy(),
                    K=np.zeros((7, N_STATE)), scalars=scalars)
@@ -302,10 +302,12 @@ def advance(t_out, y, f, y_old, K, sc, ws, m, rtol, atol, max_step, out_y, out_a
         sc[S_STEPS] += 1
         # PI step control (Gustafsson): the memory of the last error damps the
         # accept/reject oscillation that plain control shows on this oscillatory problem
-        err_c = max(err, 1e-10)
-        factor = SAFETY * err_c ** -PI_ALPHA * sc[S_ERRPREV] ** PI_BETA
+        # as one exponential of logarithms: two powers cost twice as much, and the
+        # previous error is kept as its logarithm
+        log_err = np.log(max(err, 1e-10))
+        factor = SAFETY * np.exp(PI_BETA * sc[S_LOG_ERRPREV] - PI_ALPHA * log_err)
         h *= min(MAX_FACTOR, max(MIN_FACTOR, factor))
-        sc[S_ERRPREV] = err_c
+        sc[S_LOG_ERRPREV] = log_err
         sc[S_H] = h
     return STATUS_OK, k
 
