@@ -16,7 +16,7 @@ right-hand-side evaluations of the steps and the output evaluations (one per out
 sample), with the nanoseconds per evaluation (median window's wall / its evaluations).
 
 Cases: the default (present model, friction and fractal on, 1000 rpm, 51.2 kHz), friction
-off, fractal off, the potential-energy model with a 1 mm crack, and the default with the
+off, fractal off, the potential-energy model healthy and with a 1 mm crack, and the default with the
 measurement chain (two sensors) run on every chunk.
 
 Usage: python bench/bench_speed.py [--baseline REV] [--windows 40] [--duration 2.0]
@@ -39,6 +39,7 @@ CASES = {
     "default": {},
     "friction off": {"model.friction": False},
     "fractal off": {"model.fractal": False},
+    "PE healthy": {"mesh.stiffness_model": "potential_energy"},
     "PE + 1 mm crack": {"mesh.stiffness_model": "potential_energy",
                         "fault.crack_depth_mm": 1.0},
     "sensor chain on": {"__chain__": True},
