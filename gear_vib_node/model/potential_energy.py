@@ -477,7 +477,7 @@ def _keep_line(n, sig, w_lo, w_hi, kline, entry, s0, rho_lo, lo, hi, k, g, delta
     entry[n] = big_n
 
 
-@kernel(inline=True)
+@kernel
 def pe_lines_whole(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, ku, kcum, grid, sig, w_lo,
                    w_hi, kline, entry):
     """``pe_lines`` for teeth that are all alike and whole (one table, no flank gaps):
@@ -522,7 +522,7 @@ def pe_lines_whole(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, ku, kcum, grid
     return n, total, length
 
 
-@kernel(inline=True)
+@kernel
 def pe_lines(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, delta, ku, kcum, kmom, pair,
              mode, prof1, prof2, cover1, depth1, cover2, depth2, grid, sig, w_lo, w_hi,
              kline, entry):
