@@ -22,7 +22,7 @@ $(STAMP): pyproject.toml gear_vib_node/model/jit.py
 # ... and the cache is keyed on each kernel's own file, while a kernel carries the code of
 # the kernels it calls and inlines (the solver's loop holds the whole right-hand side): an
 # edit of any file with kernels clears the cache, so nothing runs stale code (every kernel
-# then compiles afresh, about 40 s)
+# then compiles afresh, 40-80 s)
 KERNELS := $(shell grep -rl --include='*.py' '@kernel' gear_vib_node)
 KSTAMP  := $(VENV)/.kernels
 $(KSTAMP): $(STAMP) $(KERNELS)
