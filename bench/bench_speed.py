@@ -178,8 +178,12 @@ def main() -> None:
     if args.windows < 4 or args.duration <= 0.0:
         ap.error(f"--windows {args.windows} --duration {args.duration}: allowed windows >= 4 "
                  "(the quartiles need four) and duration > 0 s")
-    rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", args.baseline],
-                         capture_output=True, text=True, check=True).stdout.strip()
+    found = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "--verify",
+                            "--quiet", f"{args.baseline}^{{commit}}"],
+                           capture_output=True, text=True)
+    if found.returncode != 0:
+        ap.error(f"--baseline {args.baseline}: not a commit of this repository")
+    rev = found.stdout.strip()
     base = worktree(rev, Path(tempfile.gettempdir()) / f"gear_vib_baseline_{rev}")
     print(f"speed: this tree against {rev} ({base}), {args.windows} alternating windows "
           f"of {args.duration / args.windows:g} simulated s per side and case")
