@@ -16,8 +16,8 @@ right-hand-side evaluations of the steps and the output evaluations (one per out
 sample), with the nanoseconds per evaluation (median window's wall / its evaluations).
 
 Cases: the default (present model, friction and fractal on, 1000 rpm, 51.2 kHz), friction
-off, fractal off, the potential-energy model healthy and with a 1 mm crack, and the default with the
-measurement chain (two sensors) run on every chunk.
+off, fractal off, the potential-energy model healthy and with a 1 mm crack, and the
+default with the measurement chain (two sensors) run on every chunk.
 
 Usage: python bench/bench_speed.py [--baseline REV] [--windows 40] [--duration 2.0]
 """
