@@ -88,12 +88,10 @@ class Worker:
         self.proc = subprocess.Popen(
             [sys.executable, "-c", WORKER_CODE, json.dumps(case)], cwd=tempfile.gettempdir(),
             env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
-        self.info: dict = {}
 
     def ready(self) -> dict:
         """Wait for the warm-up; returns the sample rate (Hz) and samples per chunk."""
-        self.info = self._reply()
-        return self.info
+        return self._reply()
 
     def window(self, chunks: int) -> dict:
         """One timed window of ``chunks`` chunks: wall (s), simulated (s) and counts."""
@@ -164,7 +162,8 @@ def compare(name: str, base: Path, windows: int, duration: float) -> str:
     return (f"{name:18s} {a:6.2f}x {b:6.2f}x {q2:5.2f}x [{q1:.2f}-{q3:.2f}] {a / b:5.2f}x   "
             f"{ca['steps']:.0f}/{cb['steps']:.0f}, {ca['nfev']:.0f}/{cb['nfev']:.0f}, "
             f"{ca['samples']:.0f}/{cb['samples']:.0f}; "
-            f"{ca['ns_per_eval']:.0f}/{cb['ns_per_eval']:.0f} ns")
+            f"{ca['ns_per_eval']:.0f}/{cb['ns_per_eval']:.0f} ns; "
+            f"windows of {chunks * info['per'] / info['fs']:g} s")
 
 
 def main() -> None:
@@ -186,7 +185,8 @@ def main() -> None:
     rev = found.stdout.strip()
     base = worktree(rev, Path(tempfile.gettempdir()) / f"gear_vib_baseline_{rev}")
     print(f"speed: this tree against {rev} ({base}), {args.windows} alternating windows "
-          f"of {args.duration / args.windows:g} simulated s per side and case")
+          f"of about {args.duration / args.windows:g} simulated s per side and case (whole "
+          "chunks, at least one)")
     print(f"{'case':18s} {'now':>7s} {'base':>7s} {'ratio':>6s} {'[quartiles]':11s} "
           f"{'of med':>6s}   per simulated s (now / base): steps, step evaluations, output "
           "evaluations; ns per evaluation")
