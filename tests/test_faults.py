@@ -145,13 +145,13 @@ def test_zero_severity_is_the_healthy_pair_bit_for_bit():
 def test_the_healthy_kernel_and_the_general_one_agree(helix_deg):
     """The hot path reads only the healthy pair's arrays; the general kernel, on the
     same tables, gives the same bits (the pairs, their stiffness, lengths, entries)."""
+    from gear_vib_node.model.equations import workspace
     from gear_vib_node.model.potential_energy import (
         pair_geometry,
         pe_lines,
         pe_lines_whole,
         whole_teeth,
     )
-    from gear_vib_node.model.stiffness import MAX_LINES
 
     params = _params(gear__helix_angle_deg=helix_deg)
     tables, pg = mesh_tables(params), pair_geometry(params)
@@ -160,14 +160,16 @@ def test_the_healthy_kernel_and_the_general_one_agree(helix_deg):
     for _ in range(300):
         ph, D = rng.uniform(-3.0, 30.0), pg.D0 + rng.uniform(-2e-5, 6e-5)
         rho_lo = D - pg.sq2o
-        a = [np.zeros(MAX_LINES) for _ in range(5)]
-        b = [np.zeros(MAX_LINES) for _ in range(5)]
+        a, b = workspace(), workspace()
         ra = pe_lines_whole(ph, rho_lo, pg.sq1o, pg.width, pg.p_bt, pg.tan_bb, D,
-                            tables.ku, tables.kcum, tables.grid, *a)
+                            tables.k, tables.grid, a.lines)
         rb = pe_lines(ph, rho_lo, pg.sq1o, pg.width, pg.p_bt, pg.tan_bb, D, 1e-6, *tables,
-                      *b)
-        assert ra == rb[:3] and rb[3] == 0.0
-        assert all(np.array_equal(x[:ra[0]], y[:ra[0]]) for x, y in zip(a, b, strict=True))
+                      b.lines)
+        assert ra == rb[:3] and rb[3] == 0.0 and ra[0] > 0
+        # the rows are the workspace's named arrays: what the friction kernels read
+        assert all(np.array_equal(x[:ra[0]], y[:ra[0]]) for x, y in
+                   zip((a.sig, a.wlo, a.whi, a.kline, a.entry),
+                       (b.sig, b.wlo, b.whi, b.kline, b.entry), strict=True))
 
 
 def _teeth_in_contact(report, gear: str) -> np.ndarray:

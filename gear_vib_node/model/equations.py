@@ -40,6 +40,7 @@ from gear_vib_node.model.friction import (
 from gear_vib_node.model.geometry import Geometry, centre_geometry, involute
 from gear_vib_node.model.jit import kernel
 from gear_vib_node.model.potential_energy import (
+    N_LINE_ROWS,
     MeshTables,
     build_tables,
     empty_tables,
@@ -103,8 +104,11 @@ class Workspace(NamedTuple):
     """Scratch arrays of one integrator, one entry per tooth pair in the zone of action:
     line position, face span, stiffness, entry count, load per length, its log and its
     share by stiffness; and friction's quadrature points (``pts``, friction.N_PT_ROWS
-    rows)."""
+    rows). ``sig`` to ``entry`` are the rows of ``lines`` (potential_energy.SIG ... ENTRY),
+    which the potential-energy kernels fill: one array to pass to a called kernel, not
+    five."""
 
+    lines: np.ndarray
     sig: np.ndarray
     wlo: np.ndarray
     whi: np.ndarray
@@ -118,8 +122,10 @@ class Workspace(NamedTuple):
 
 def workspace() -> Workspace:
     """A fresh Workspace (one per integrator: kernels write into it)."""
-    per_line = [np.zeros(MAX_LINES) for _ in range(len(Workspace._fields) - 1)]
-    return Workspace(*per_line, np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)))
+    lines = np.zeros((N_LINE_ROWS, MAX_LINES))
+    per_line = [np.zeros(MAX_LINES) for _ in range(len(Workspace._fields) - 2 - N_LINE_ROWS)]
+    return Workspace(lines, *lines, *per_line,
+                     np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)))
 
 
 def geometry_of(params: Params) -> Geometry:
@@ -495,14 +501,13 @@ def rhs(t, y, m, ws, dydt, aux, channels):
         mt = m.mesh
         if p[P.PE_WHOLE] > 0.5:  # the healthy pair: the kernel with the arrays it reads
             n, k_m, ell = pe_lines_whole(
-                phase, rho_a, p[P.SQ1O], width, p[P.PBT], p[P.TAN_BB], dist_t, mt.ku,
-                mt.kcum, mt.grid, ws.sig, ws.wlo, ws.whi, ws.kline, ws.entry)
+                phase, rho_a, p[P.SQ1O], width, p[P.PBT], p[P.TAN_BB], dist_t, mt.k,
+                mt.grid, ws.lines)
         else:
             n, k_m, ell, gap = pe_lines(
                 phase, rho_a, p[P.SQ1O], width, p[P.PBT], p[P.TAN_BB], dist_t,
-                dL - b if s > 0.0 else -1.0, mt.ku, mt.kcum, mt.kmom, mt.pair, mt.mode,
-                mt.prof1, mt.prof2, mt.cover1, mt.depth1, mt.cover2, mt.depth2, mt.grid,
-                ws.sig, ws.wlo, ws.whi, ws.kline, ws.entry)
+                dL - b if s > 0.0 else -1.0, mt.k, mt.pair, mt.mode, mt.teeth, mt.flanks,
+                mt.grid, ws.lines)
     else:
         n, ell = contact_lines(phase, z_act, width, p[P.PBT], p[P.TAN_BB], p[P.COS_BB],
                                ws.sig, ws.wlo, ws.whi, ws.entry)

@@ -24,7 +24,7 @@ the nominal start of active contact) at theta1 = 0 is tooth 0, and it meets gear
 there. A tooth's contact line runs at rho1 = rho_a0 + (phi - N) p_bt + w tan(beta_b)
 (phi the mesh phase theta1 Z1 / 2 pi, in cycles) for the entry count N: pinion tooth
 N mod Z1 meets gear tooth N mod Z2. Per-tooth tables are indexed by a profile number per
-tooth (``prof1``, ``prof2``); a healthy gear's teeth share profile 0.
+tooth (``MeshTables.teeth``); a healthy gear's teeth share profile 0.
 """
 
 from __future__ import annotations
@@ -46,35 +46,43 @@ N_ROLL = 241  # contact points at which each tooth's compliance is computed
 class MeshTables(NamedTuple):
     """The arrays the kernel reads (for the contact-line model: 1-element dummies).
 
-    ``ku``, ``kcum``, ``kmom``: (tables, N_D, N_RHO), k_u (N/m per m of face), its integral
-    along rho1 (N/m) and the integral of k_u rho1 (N); ``pair``: (profiles1, profiles2) ->
-    first table of that pair of tooth profiles; ``mode``: per table, 0 plain (one table
-    for the whole face), 1 sliced (the next ``slices`` tables are its face slices), 2
-    sliced with flank gaps, 3 worn (plain, with the wear profile of grid[13:16]);
-    ``prof1``, ``prof2``: the profile of each tooth; ``cover1``, ``depth1`` (profiles1,
-    slices, N_ROLL) and ``cover2``, ``depth2``: each profile's missing flank (share of the
-    slice width, depth in m) along its own roll distance; ``grid``: rho0, 1/drho, n_rho,
-    D0, 1/dD, n_D, rho_a0, slices, roll1_0, 1/droll1, roll2_0, 1/droll2, n_roll (m, 1/m),
-    then the wear: its gear (0 none, 1 pinion, 2 gear), the pitch point's roll distance on
-    it (m) and the depth per roll distance from it (m/m).
+    ``k``: (3, tables, N_D, N_RHO), at KU k_u (N/m per m of face), at KCUM its integral
+    along rho1 (N/m), at KMOM the integral of k_u rho1 (N); ``pair``: (profiles1,
+    profiles2) -> first table of that pair of tooth profiles; ``mode``: per table, 0 plain
+    (one table for the whole face), 1 sliced (the next ``slices`` tables are its face
+    slices), 2 sliced with flank gaps, 3 worn (plain, with the wear profile of
+    grid[13:16]); ``teeth``: (2, max(Z1, Z2)), the profile of each pinion tooth (row 0,
+    its first Z1 entries) and gear tooth (row 1, Z2); ``flanks``: (2, 2, profiles,
+    slices, N_ROLL), per gear (pinion 0, gear 1) each profile's missing flank along its
+    own roll distance: at COVER the share of the slice width, at DEPTH the depth (m);
+    ``grid``: rho0, 1/drho, n_rho, D0, 1/dD, n_D, rho_a0, slices, roll1_0, 1/droll1,
+    roll2_0, 1/droll2, n_roll (m, 1/m), then the wear: its gear (0 none, 1 pinion, 2 gear),
+    the pitch point's roll distance on it (m) and the depth per roll distance from it
+    (m/m), then Z1 and Z2.
+
+    Few arrays, stacked, because a call passes every array field by field (data, shape
+    and strides): the potential-energy kernels are called, not inlined (inlined in the
+    solver's three copies of the right-hand side, they took its cold compile from 76 s to
+    133 s), and their 17 arrays cost more than the healthy pair's stiffness itself.
     """
 
-    ku: np.ndarray
-    kcum: np.ndarray
-    kmom: np.ndarray
+    k: np.ndarray
     pair: np.ndarray
     mode: np.ndarray
-    prof1: np.ndarray
-    prof2: np.ndarray
-    cover1: np.ndarray
-    depth1: np.ndarray
-    cover2: np.ndarray
-    depth2: np.ndarray
+    teeth: np.ndarray
+    flanks: np.ndarray
     grid: np.ndarray
 
 
 PLAIN, SLICED, GAPPED, WORN = 0, 1, 2, 3
-GRID_SIZE = 16
+KU, KCUM, KMOM = 0, 1, 2  # the quantities of MeshTables.k
+COVER, DEPTH = 0, 1  # the quantities of MeshTables.flanks
+GRID_SIZE = 18
+# Rows of the lines array pe_lines fills, one column per tooth pair in contact (the
+# integrator's Workspace.lines): rho1 of the line at w = 0 less the zone's start (m), its
+# face range (m), its secant stiffness (N/m) and its entry count
+SIG, W_LO, W_HI, KLINE, ENTRY = range(5)
+N_LINE_ROWS = 5
 
 
 def has_flank_gaps(tables: MeshTables) -> bool:
@@ -85,10 +93,9 @@ def has_flank_gaps(tables: MeshTables) -> bool:
 
 def empty_tables() -> MeshTables:
     """Dummies for models that read no tables."""
-    z = np.zeros((1, 1, 1))
-    i = np.zeros(1, np.int64)
-    return MeshTables(z, z.copy(), z.copy(), np.zeros((1, 1), np.int64), i, i.copy(),
-                      i.copy(), z.copy(), z.copy(), z.copy(), z.copy(), np.zeros(GRID_SIZE))
+    return MeshTables(np.zeros((3, 1, 1, 1)), np.zeros((1, 1), np.int64),
+                      np.zeros(1, np.int64), np.zeros((2, 1), np.int64),
+                      np.zeros((2, 2, 1, 1, 1)), np.zeros(GRID_SIZE))
 
 
 @dataclass(frozen=True)
@@ -228,12 +235,10 @@ def build_tables(params) -> tuple[MeshTables, PairGeometry]:
     base1, teeth1, base2, teeth2 = tooth_damages(params, pg, roll1, roll2, slices)
     profiles1 = [base1, *teeth1.values()]
     profiles2 = [base2, *teeth2.values()]
-    prof1 = np.zeros(pg.pinion.z, np.int64)
-    prof2 = np.zeros(pg.gear.z, np.int64)
-    for i, tooth in enumerate(teeth1, start=1):
-        prof1[tooth] = i
-    for i, tooth in enumerate(teeth2, start=1):
-        prof2[tooth] = i
+    teeth = np.zeros((2, max(pg.pinion.z, pg.gear.z)), np.int64)  # MeshTables.teeth
+    for gear, damaged in enumerate((teeth1, teeth2)):
+        for i, tooth in enumerate(damaged, start=1):
+            teeth[gear, tooth] = i
     comp1 = [_profile_compliances(pg.pinion, roll1, pg.youngs[0], pg.poisson[0], d)
              for d in profiles1]
     comp2 = [_profile_compliances(pg.gear, roll2, pg.youngs[1], pg.poisson[1], d)
@@ -267,15 +272,14 @@ def build_tables(params) -> tuple[MeshTables, PairGeometry]:
             kus.append(ku)
             kcums.append(kcum)
             kmoms.append(kmom)
-    cover1, depth1 = _gaps(profiles1, slices)
-    cover2, depth2 = _gaps(profiles2, slices)
     grid = np.array([rho0, (N_RHO - 1) / (rho[-1] - rho0), N_RHO, d_lo,
                      (N_D - 1) / (d_hi - d_lo), N_D, pg.D0 - pg.sq2o, slices,
                      roll1[0], (N_ROLL - 1) / (roll1[-1] - roll1[0]), roll2[0],
-                     (N_ROLL - 1) / (roll2[-1] - roll2[0]), N_ROLL, *wear_grid(params, pg)])
-    tables = MeshTables(np.concatenate(kus), np.concatenate(kcums), np.concatenate(kmoms),
-                        pair, np.array(modes, np.int64), prof1, prof2, cover1, depth1,
-                        cover2, depth2, grid)
+                     (N_ROLL - 1) / (roll2[-1] - roll2[0]), N_ROLL, *wear_grid(params, pg),
+                     pg.pinion.z, pg.gear.z])
+    k = np.stack([np.concatenate(kus), np.concatenate(kcums), np.concatenate(kmoms)])
+    tables = MeshTables(k, pair, np.array(modes, np.int64), teeth,
+                        _flanks(profiles1, profiles2, slices), grid)
     return tables, pg
 
 
@@ -288,14 +292,15 @@ def _structure(index: int, damage) -> int:
     return index
 
 
-def _gaps(profiles: list, slices: int) -> tuple[np.ndarray, np.ndarray]:
-    """(cover, depth) arrays (profiles, slices, N_ROLL), zero for profiles without."""
-    cover = np.zeros((len(profiles), slices, N_ROLL))
-    depth = np.zeros((len(profiles), slices, N_ROLL))
-    for i, d in enumerate(profiles):
-        if d is not None and d.cover is not None:
-            cover[i], depth[i] = d.cover, d.depth
-    return cover, depth
+def _flanks(profiles1: list, profiles2: list, slices: int) -> np.ndarray:
+    """MeshTables.flanks (2, 2, profiles, slices, N_ROLL): zero for profiles without
+    flank gaps, and for the rows past a gear's own profiles."""
+    flanks = np.zeros((2, 2, max(len(profiles1), len(profiles2)), slices, N_ROLL))
+    for gear, profiles in enumerate((profiles1, profiles2)):
+        for i, d in enumerate(profiles):
+            if d is not None and d.cover is not None:
+                flanks[gear, COVER, i], flanks[gear, DEPTH, i] = d.cover, d.depth
+    return flanks
 
 
 @kernel(inline=True)
@@ -312,17 +317,18 @@ def _row(D, grid):
 
 
 @kernel(inline=True)
-def _lookup(tab, t, x, j, fy, n_rho):
-    """Table ``t`` at grid coordinate x = (rho - rho0) / drho, between D rows j and j + 1
-    with weight fy: bilinear, clamped to the grid."""
+def _lookup(k, q, t, x, j, fy, n_rho):
+    """Quantity ``q`` (KU, KCUM, KMOM) of table ``t`` at grid coordinate
+    x = (rho - rho0) / drho, between D rows j and j + 1 with weight fy: bilinear, clamped
+    to the grid."""
     if x < 0.0:
         x = 0.0
     elif x > n_rho - 1.0:
         x = n_rho - 1.0
     i = min(int(x), n_rho - 2)
     fx = x - i
-    a = tab[t, j, i] + fx * (tab[t, j, i + 1] - tab[t, j, i])
-    b = tab[t, j + 1, i] + fx * (tab[t, j + 1, i + 1] - tab[t, j + 1, i])
+    a = k[q, t, j, i] + fx * (k[q, t, j, i + 1] - k[q, t, j, i])
+    b = k[q, t, j + 1, i] + fx * (k[q, t, j + 1, i + 1] - k[q, t, j + 1, i])
     return a + fy * (b - a)
 
 
@@ -335,8 +341,9 @@ def _wrap(n, z):
 
 
 @kernel(inline=True)
-def _gap_at(cover, depth, prof, sl, roll, r0, inv_dr, n_roll):
-    """(cover share, depth m) of a profile's flank at roll distance ``roll``, slice sl."""
+def _gap_at(flanks, gear, prof, sl, roll, r0, inv_dr, n_roll):
+    """(cover share, depth m) of a profile's flank on ``gear`` (0 pinion, 1 gear) at roll
+    distance ``roll``, slice sl."""
     x = (roll - r0) * inv_dr
     if x < 0.0:
         x = 0.0
@@ -344,6 +351,8 @@ def _gap_at(cover, depth, prof, sl, roll, r0, inv_dr, n_roll):
         x = n_roll - 1.0
     i = min(int(x), n_roll - 2)
     f = x - i
+    cover = flanks[gear, COVER]
+    depth = flanks[gear, DEPTH]
     c = cover[prof, sl, i] + f * (cover[prof, sl, i + 1] - cover[prof, sl, i])
     d = depth[prof, sl, i] + f * (depth[prof, sl, i + 1] - depth[prof, sl, i])
     return c, d
@@ -374,8 +383,7 @@ _G2 = 0.5 + 0.5 / np.sqrt(3.0)
 
 
 @kernel
-def _sliced_line(s0, lo, hi, tan_bb, width, D, delta, gapped, t, p1, p2, ku, kcum,
-                 cover1, depth1, cover2, depth2, grid):
+def _sliced_line(s0, lo, hi, tan_bb, width, D, delta, gapped, t, p1, p2, k, flanks, grid):
     """(tangent stiffness N/m, gap term N) of one pair whose teeth differ across the face:
     slice by slice, exactly (the integral table of each slice's own k_u), less what the
     flanks' missing material takes, by 2-point Gauss on each slice: so a line clear of
@@ -397,10 +405,10 @@ def _sliced_line(s0, lo, hi, tan_bb, width, D, delta, gapped, t, p1, p2, ku, kcu
         if tan_bb > 0.0:
             xa = (s0 + a * tan_bb - x0) * inv_dx
             xb = (s0 + b * tan_bb - x0) * inv_dx
-            whole = (_lookup(kcum, t + sl, xb, j, fy, n_rho)
-                     - _lookup(kcum, t + sl, xa, j, fy, n_rho)) / tan_bb
+            whole = (_lookup(k, KCUM, t + sl, xb, j, fy, n_rho)
+                     - _lookup(k, KCUM, t + sl, xa, j, fy, n_rho)) / tan_bb
         else:
-            whole = _lookup(ku, t + sl, (s0 - x0) * inv_dx, j, fy, n_rho) * (b - a)
+            whole = _lookup(k, KU, t + sl, (s0 - x0) * inv_dx, j, fy, n_rho) * (b - a)
         if not gapped:
             k_tot += whole
             continue
@@ -408,11 +416,11 @@ def _sliced_line(s0, lo, hi, tan_bb, width, D, delta, gapped, t, p1, p2, ku, kcu
         for g in range(2):
             w = a + (_G1 if g == 0 else _G2) * (b - a)
             rho1 = s0 + w * tan_bb
-            k_u = _lookup(ku, t + sl, (rho1 - x0) * inv_dx, j, fy, n_rho)
-            c1, e1 = _gap_at(cover1, depth1, p1, sl, rho1, grid[8], grid[9], n_roll)
-            c2, e2 = _gap_at(cover2, depth2, p2, sl, D - rho1, grid[10], grid[11], n_roll)
-            k, gg = _flank(k_u, delta, c1, e1, c2, e2)
-            lost += 0.5 * (b - a) * (k_u - k)
+            k_u = _lookup(k, KU, t + sl, (rho1 - x0) * inv_dx, j, fy, n_rho)
+            c1, e1 = _gap_at(flanks, 0, p1, sl, rho1, grid[8], grid[9], n_roll)
+            c2, e2 = _gap_at(flanks, 1, p2, sl, D - rho1, grid[10], grid[11], n_roll)
+            kf, gg = _flank(k_u, delta, c1, e1, c2, e2)
+            lost += 0.5 * (b - a) * (k_u - kf)
             g_tot += 0.5 * (b - a) * gg
         k_tot += max(whole - lost, 0.0)
     return k_tot, g_tot
@@ -426,7 +434,7 @@ def _wear_at(rho1, D, grid):
 
 
 @kernel
-def _worn_line(ra, rb, inv_tan, D, delta, t, kcum, kmom, grid, j, fy):
+def _worn_line(ra, rb, inv_tan, D, delta, t, k, grid, j, fy):
     """(tangent stiffness N/m, gap term N) of a helical line from rho1 = ra to rb on
     teeth worn alike across the face: the wear e = c |rho1 - rho_p| is below the
     compression on one interval around the pitch point, so both integrals are exact, of
@@ -441,15 +449,15 @@ def _worn_line(ra, rb, inv_tan, D, delta, t, kcum, kmom, grid, j, fy):
         rb = min(rb, centre + delta / c)
     if rb <= ra:
         return 0.0, 0.0
-    k_a = _lookup(kcum, t, (ra - x0) * inv_dx, j, fy, n_rho)
-    k_b = _lookup(kcum, t, (rb - x0) * inv_dx, j, fy, n_rho)
+    k_a = _lookup(k, KCUM, t, (ra - x0) * inv_dx, j, fy, n_rho)
+    k_b = _lookup(k, KCUM, t, (rb - x0) * inv_dx, j, fy, n_rho)
     if delta <= 0.0:
         return (k_b - k_a) * inv_tan, 0.0
     mid = min(max(centre, ra), rb)
-    k_m = _lookup(kcum, t, (mid - x0) * inv_dx, j, fy, n_rho)
-    m_a = _lookup(kmom, t, (ra - x0) * inv_dx, j, fy, n_rho)
-    m_m = _lookup(kmom, t, (mid - x0) * inv_dx, j, fy, n_rho)
-    m_b = _lookup(kmom, t, (rb - x0) * inv_dx, j, fy, n_rho)
+    k_m = _lookup(k, KCUM, t, (mid - x0) * inv_dx, j, fy, n_rho)
+    m_a = _lookup(k, KMOM, t, (ra - x0) * inv_dx, j, fy, n_rho)
+    m_m = _lookup(k, KMOM, t, (mid - x0) * inv_dx, j, fy, n_rho)
+    m_b = _lookup(k, KMOM, t, (rb - x0) * inv_dx, j, fy, n_rho)
     left = centre * (k_m - k_a) - (m_m - m_a)
     right = (m_b - m_m) - centre * (k_b - k_m)
     return (k_b - k_a) * inv_tan, c * (left + right) * inv_tan
@@ -468,18 +476,17 @@ def _line_counts(phase, rho_lo, rho_hi, width, p_bt, tan_bb, rho_a0):
 
 
 @kernel(inline=True)
-def _keep_line(n, sig, w_lo, w_hi, kline, entry, s0, rho_lo, lo, hi, k, g, delta, big_n):
+def _keep_line(n, lines, s0, rho_lo, lo, hi, k, g, delta, big_n):
     """Store pair n's line: its start, face range, secant stiffness and entry count."""
-    sig[n] = s0 - rho_lo
-    w_lo[n] = lo
-    w_hi[n] = hi
-    kline[n] = k - g / delta if g > 0.0 else k
-    entry[n] = big_n
+    lines[SIG, n] = s0 - rho_lo
+    lines[W_LO, n] = lo
+    lines[W_HI, n] = hi
+    lines[KLINE, n] = k - g / delta if g > 0.0 else k
+    lines[ENTRY, n] = big_n
 
 
 @kernel
-def pe_lines_whole(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, ku, kcum, grid, sig, w_lo,
-                   w_hi, kline, entry):
+def pe_lines_whole(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, k_tab, grid, lines):
     """``pe_lines`` for teeth that are all alike and whole (one table, no flank gaps):
     the healthy pair, on the hot path with only the arrays it reads. Returns (pairs,
     stiffness N/m, contact-line length m)."""
@@ -492,7 +499,7 @@ def pe_lines_whole(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, ku, kcum, grid
     n_rho = int(grid[2])
     inv_tan = 1.0 / tan_bb if tan_bb > 0.0 else 0.0
     inv_cos_bb = np.sqrt(1.0 + tan_bb * tan_bb)
-    n_max = w_lo.size
+    n_max = lines.shape[1]
     n = 0
     total = 0.0
     length = 0.0
@@ -504,8 +511,9 @@ def pe_lines_whole(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, ku, kcum, grid
             continue
         xa = (s0 + lo * tan_bb - x0) * inv_dx
         xb = (s0 + hi * tan_bb - x0) * inv_dx
-        k = (_lookup(kcum, 0, xb, j, fy, n_rho) - _lookup(kcum, 0, xa, j, fy, n_rho)) * inv_tan
-        _keep_line(n, sig, w_lo, w_hi, kline, entry, s0, rho_lo, lo, hi, k, 0.0, 1.0, big_n)
+        k = (_lookup(k_tab, KCUM, 0, xb, j, fy, n_rho)
+             - _lookup(k_tab, KCUM, 0, xa, j, fy, n_rho)) * inv_tan
+        _keep_line(n, lines, s0, rho_lo, lo, hi, k, 0.0, 1.0, big_n)
         total += k
         length += (hi - lo) * inv_cos_bb
         n += 1
@@ -513,9 +521,8 @@ def pe_lines_whole(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, ku, kcum, grid
         s0 = rho_a0 + (phase - big_n) * p_bt
         if s0 < rho_lo or s0 >= rho_hi or n >= n_max:
             continue
-        k = _lookup(ku, 0, (s0 - x0) * inv_dx, j, fy, n_rho) * width
-        _keep_line(n, sig, w_lo, w_hi, kline, entry, s0, rho_lo, 0.0, width, k, 0.0, 1.0,
-                   big_n)
+        k = _lookup(k_tab, KU, 0, (s0 - x0) * inv_dx, j, fy, n_rho) * width
+        _keep_line(n, lines, s0, rho_lo, 0.0, width, k, 0.0, 1.0, big_n)
         total += k
         length += width
         n += 1
@@ -523,18 +530,18 @@ def pe_lines_whole(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, ku, kcum, grid
 
 
 @kernel
-def pe_lines(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, delta, ku, kcum, kmom, pair,
-             mode, prof1, prof2, cover1, depth1, cover2, depth2, grid, sig, w_lo, w_hi,
-             kline, entry):
+def pe_lines(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, delta, k_tab, pair, mode, teeth,
+             flanks, grid, lines):
     """The tooth pairs in contact at mesh phase ``phase`` (cycles) and their stiffness.
 
     The zone of action is rho1 in [rho_lo, rho_hi] (m) and w in [0, width]; the tables
     are the fields of MeshTables, passed one by one; ``delta`` (m) is the compression of
     the drive flanks beyond the backlash (negative on the back flank, where the flank
     gaps of faults do not reach). For each pair, ordered from the one that entered first,
-    it fills ``sig`` (rho1 of the line at w = 0, minus the zone's start rho_lo, m, as the
-    contact-line model does), ``w_lo``, ``w_hi`` (m), ``kline`` (the pair's secant
-    stiffness, its share of the load: N/m) and ``entry`` (the entry count N). Returns
+    it fills a column of ``lines``: at SIG rho1 of the line at w = 0, minus the zone's
+    start rho_lo (m, as the contact-line model does), at W_LO, W_HI its face range (m),
+    at KLINE the pair's secant stiffness (its share of the load: N/m) and at ENTRY the
+    entry count N. Returns
     (pairs, tangent stiffness N/m, contact-line length m, gap term N): the elastic mesh
     force is stiffness * delta - gap term.
 
@@ -552,11 +559,11 @@ def pe_lines(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, delta, ku, kcum, kmo
     x0 = grid[0]
     inv_dx = grid[1]
     n_rho = int(grid[2])
-    z1 = prof1.size
-    z2 = prof2.size
+    z1 = grid[16]
+    z2 = grid[17]
     inv_tan = 1.0 / tan_bb if tan_bb > 0.0 else 0.0
     inv_cos_bb = np.sqrt(1.0 + tan_bb * tan_bb)
-    n_max = w_lo.size
+    n_max = lines.shape[1]
     n = 0
     total = 0.0
     gaps = 0.0
@@ -567,23 +574,23 @@ def pe_lines(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, delta, ku, kcum, kmo
         hi = min(width, (rho_hi - s0) * inv_tan)
         if hi <= lo or n >= n_max:
             continue
-        p1 = prof1[_wrap(big_n, z1)]
-        p2 = prof2[_wrap(big_n, z2)]
+        p1 = teeth[0, _wrap(big_n, z1)]
+        p2 = teeth[1, _wrap(big_n, z2)]
         t = pair[p1, p2]
         g = 0.0
         if mode[t] == PLAIN:
             xa = (s0 + lo * tan_bb - x0) * inv_dx
             xb = (s0 + hi * tan_bb - x0) * inv_dx
-            k = (_lookup(kcum, t, xb, j, fy, n_rho) - _lookup(kcum, t, xa, j, fy, n_rho)
-                 ) * inv_tan
+            k = (_lookup(k_tab, KCUM, t, xb, j, fy, n_rho)
+                 - _lookup(k_tab, KCUM, t, xa, j, fy, n_rho)) * inv_tan
         elif mode[t] == WORN:
             k, g = _worn_line(s0 + lo * tan_bb, s0 + hi * tan_bb, inv_tan, D, delta, t,
-                              kcum, kmom, grid, j, fy)
+                              k_tab, grid, j, fy)
         else:
             k, g = _sliced_line(s0, lo, hi, tan_bb, width, D, delta,
-                                mode[t] == GAPPED and delta > 0.0, t, p1, p2, ku, kcum,
-                                cover1, depth1, cover2, depth2, grid)
-        _keep_line(n, sig, w_lo, w_hi, kline, entry, s0, rho_lo, lo, hi, k, g, delta, big_n)
+                                mode[t] == GAPPED and delta > 0.0, t, p1, p2, k_tab,
+                                flanks, grid)
+        _keep_line(n, lines, s0, rho_lo, lo, hi, k, g, delta, big_n)
         total += k
         gaps += g
         length += (hi - lo) * inv_cos_bb
@@ -592,12 +599,12 @@ def pe_lines(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, delta, ku, kcum, kmo
         s0 = rho_a0 + (phase - big_n) * p_bt
         if s0 < rho_lo or s0 >= rho_hi or n >= n_max:
             continue
-        p1 = prof1[_wrap(big_n, z1)]
-        p2 = prof2[_wrap(big_n, z2)]
+        p1 = teeth[0, _wrap(big_n, z1)]
+        p2 = teeth[1, _wrap(big_n, z2)]
         t = pair[p1, p2]
         g = 0.0
         if mode[t] == PLAIN or mode[t] == WORN:
-            k = _lookup(ku, t, (s0 - x0) * inv_dx, j, fy, n_rho) * width
+            k = _lookup(k_tab, KU, t, (s0 - x0) * inv_dx, j, fy, n_rho) * width
             if mode[t] == WORN and delta > 0.0:
                 e = _wear_at(s0, D, grid)
                 if e < delta:
@@ -606,10 +613,9 @@ def pe_lines(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, delta, ku, kcum, kmo
                     k = 0.0
         else:
             k, g = _sliced_line(s0, 0.0, width, 0.0, width, D, delta,
-                                mode[t] == GAPPED and delta > 0.0, t, p1, p2, ku, kcum,
-                                cover1, depth1, cover2, depth2, grid)
-        _keep_line(n, sig, w_lo, w_hi, kline, entry, s0, rho_lo, 0.0, width, k, g, delta,
-                   big_n)
+                                mode[t] == GAPPED and delta > 0.0, t, p1, p2, k_tab,
+                                flanks, grid)
+        _keep_line(n, lines, s0, rho_lo, 0.0, width, k, g, delta, big_n)
         total += k
         gaps += g
         length += width
@@ -619,7 +625,7 @@ def pe_lines(phase, rho_lo, rho_hi, width, p_bt, tan_bb, D, delta, ku, kcum, kmo
 
 def whole_teeth(tables: MeshTables) -> bool:
     """Every tooth alike and whole: ``pe_lines_whole`` serves."""
-    return tables.ku.shape[0] == 1 and tables.mode[0] == PLAIN
+    return tables.k.shape[1] == 1 and tables.mode[0] == PLAIN
 
 
 NO_PAIR = np.iinfo(np.int64).min  # an entry count no pair has (counts may be negative)
@@ -647,11 +653,12 @@ def mesh_stiffness_curve(params, points: int = 200, cycles: int = 1,
     entries = np.full((phase.size, columns), NO_PAIR, np.int64)
     total = np.empty(phase.size)
     lead = np.empty(phase.size)
-    sig, w_lo, w_hi, kline, entry = (np.zeros(MAX_LINES) for _ in range(5))
+    found = np.zeros((N_LINE_ROWS, MAX_LINES))
+    kline, entry = found[KLINE], found[ENTRY]
 
     def lines(ph: float, delta: float) -> tuple[int, float, float]:
         n, k, _, g = pe_lines(ph, pg.D0 - pg.sq2o, pg.sq1o, pg.width, pg.p_bt, pg.tan_bb,
-                              pg.D0, delta, *tables, sig, w_lo, w_hi, kline, entry)
+                              pg.D0, delta, *tables, found)
         return n, k, g
 
     for i, ph in enumerate(phase):
