@@ -166,10 +166,7 @@ def test_the_healthy_kernel_and_the_general_one_agree(helix_deg):
         rb = pe_lines(ph, rho_lo, pg.sq1o, pg.width, pg.p_bt, pg.tan_bb, D, 1e-6, *tables,
                       b.lines)
         assert ra == rb[:3] and rb[3] == 0.0 and ra[0] > 0
-        # the rows are the workspace's named arrays: what the friction kernels read
-        assert all(np.array_equal(x[:ra[0]], y[:ra[0]]) for x, y in
-                   zip((a.sig, a.wlo, a.whi, a.kline, a.entry),
-                       (b.sig, b.wlo, b.whi, b.kline, b.entry), strict=True))
+        assert np.array_equal(a.lines[:, :ra[0]], b.lines[:, :ra[0]])
 
 
 def _teeth_in_contact(report, gear: str) -> np.ndarray:
@@ -428,6 +425,20 @@ def test_a_faulty_run_is_the_same_however_it_is_cut_into_chunks():
     a = one.run_samples(3000)
     b = [cut.run_samples(n) for n in (1, 999, 1700, 300)]
     assert np.array_equal(a.values, np.concatenate([c.values for c in b]))
+
+
+def test_a_faulty_run_pickled_mid_way_goes_on_with_the_same_bits():
+    """A simulation sent to another process (a sweep's worker, a checkpoint) carries its
+    solver's workspace: the pairs the stiffness kernel finds are the ones friction reads,
+    so a workspace whose parts came apart in the pickle would change the friction."""
+    import pickle
+
+    sim = Simulation(_params(fault__crack_depth_mm=1.0))
+    sim.run_samples(700)
+    twin = pickle.loads(pickle.dumps(sim))
+    a, b = sim.run_samples(1300), twin.run_samples(1300)
+    assert np.array_equal(a.states, b.states) and np.array_equal(a.values, b.values)
+    assert np.all(a.channel("friction_force") != 0.0)
 
 
 def test_a_live_change_applies_from_the_last_sample_and_pacing_changes_nothing():

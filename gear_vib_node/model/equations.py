@@ -40,7 +40,12 @@ from gear_vib_node.model.friction import (
 from gear_vib_node.model.geometry import Geometry, centre_geometry, involute
 from gear_vib_node.model.jit import kernel
 from gear_vib_node.model.potential_energy import (
+    ENTRY,
+    KLINE,
     N_LINE_ROWS,
+    SIG,
+    W_HI,
+    W_LO,
     MeshTables,
     build_tables,
     empty_tables,
@@ -104,16 +109,12 @@ class Workspace(NamedTuple):
     """Scratch arrays of one integrator, one entry per tooth pair in the zone of action:
     line position, face span, stiffness, entry count, load per length, its log and its
     share by stiffness; and friction's quadrature points (``pts``, friction.N_PT_ROWS
-    rows). ``sig`` to ``entry`` are the rows of ``lines`` (potential_energy.SIG ... ENTRY),
-    which the potential-energy kernels fill: one array to pass to a called kernel, not
-    five."""
+    rows). ``lines`` holds the first four, one per row (potential_energy.SIG, W_LO, W_HI,
+    KLINE, ENTRY): one array to pass to the called potential-energy kernels, not five;
+    the kernels take its rows where they are needed, so that no views of it can come
+    apart when a workspace is copied or pickled."""
 
     lines: np.ndarray
-    sig: np.ndarray
-    wlo: np.ndarray
-    whi: np.ndarray
-    kline: np.ndarray
-    entry: np.ndarray
     wl: np.ndarray
     ll: np.ndarray
     share: np.ndarray
@@ -122,9 +123,8 @@ class Workspace(NamedTuple):
 
 def workspace() -> Workspace:
     """A fresh Workspace (one per integrator: kernels write into it)."""
-    lines = np.zeros((N_LINE_ROWS, MAX_LINES))
-    per_line = [np.zeros(MAX_LINES) for _ in range(len(Workspace._fields) - 2 - N_LINE_ROWS)]
-    return Workspace(lines, *lines, *per_line,
+    per_line = [np.zeros(MAX_LINES) for _ in range(len(Workspace._fields) - 2)]
+    return Workspace(np.zeros((N_LINE_ROWS, MAX_LINES)), *per_line,
                      np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)))
 
 
@@ -510,7 +510,8 @@ def rhs(t, y, m, ws, dydt, aux, channels):
                 mt.grid, ws.lines)
     else:
         n, ell = contact_lines(phase, z_act, width, p[P.PBT], p[P.TAN_BB], p[P.COS_BB],
-                               ws.sig, ws.wlo, ws.whi, ws.entry)
+                               ws.lines[SIG], ws.lines[W_LO], ws.lines[W_HI],
+                               ws.lines[ENTRY])
         k_m = p[P.KU] * ell
     if p[P.MEANK] > 0.5:  # the cycle-mean stiffness (static equilibrium, linear checks)
         ell = z_act * width / (p[P.PBT] * p[P.COS_BB])
@@ -541,9 +542,10 @@ def rhs(t, y, m, ws, dydt, aux, channels):
         if by_stiffness:
             stiffness_shares(n, ell, k_secant, p[P.COS_BB], ws)
         ff, tf1, tf2, mu = line_friction(
-            n, ws.sig, ws.wlo, ws.whi, rho_a, p[P.TAN_BB], p[P.COS_BB], dist_t, om1, om2, vO,
-            abs(fm) / ell, p[P.NU0], by_stiffness, ws.share, ws.ll, ws.wl, p[P.BKPREF],
-            p[P.VMIN], p[P.VEPS], p[P.MUMIN], p[P.MUMAX], ws.pts)
+            n, ws.lines[SIG], ws.lines[W_LO], ws.lines[W_HI], rho_a, p[P.TAN_BB],
+            p[P.COS_BB], dist_t, om1, om2, vO, abs(fm) / ell, p[P.NU0], by_stiffness,
+            ws.share, ws.ll, ws.wl, p[P.BKPREF], p[P.VMIN], p[P.VEPS], p[P.MUMIN], p[P.MUMAX],
+            ws.pts)
 
     # generalised forces on the pinion (the gear's are opposite, but for u2)
     qx = -fm * gLx - ff * gOx
@@ -593,7 +595,7 @@ def rhs(t, y, m, ws, dydt, aux, channels):
     aux[OUT.ANGLE_GEAR] = th1 * p[P.RATIO] + u2 / r2b
     aux[OUT.SPEED_PINION] = om1
     aux[OUT.SPEED_GEAR] = om2
-    lead = leading_entry(n, ws.entry)
+    lead = leading_entry(n, ws.lines[ENTRY])
     aux[OUT.TOOTH_PINION] = tooth_index(lead, p[P.Z1]) if n > 0 else -1.0
     aux[OUT.TOOTH_GEAR] = tooth_index(lead, p[P.Z2]) if n > 0 else -1.0
 
@@ -624,7 +626,8 @@ def stiffness_shares(n, ell, k_m, cos_bb, ws):
     r_j = (k_j / len_j) / (k_m / ell) near 1 (friction.line_loads)."""
     per_length = ell / k_m if k_m > 0.0 else 0.0
     for j in range(n):
-        ws.share[j] = ws.kline[j] * per_length * cos_bb / (ws.whi[j] - ws.wlo[j])
+        ws.share[j] = (ws.lines[KLINE, j] * per_length * cos_bb
+                       / (ws.lines[W_HI, j] - ws.lines[W_LO, j]))
 
 
 @kernel(inline=True)
