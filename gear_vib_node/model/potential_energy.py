@@ -188,13 +188,13 @@ def unit_stiffness(pg: PairGeometry, c1: Compliance, c2: Compliance, rho1: np.nd
 
 def _pair_tables(pg: PairGeometry, comp1: list[np.ndarray], comp2: list[np.ndarray],
                  d1, d2, roll1: np.ndarray, roll2: np.ndarray, rho: np.ndarray,
-                 Ds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """k_u and the integrals of k_u and k_u rho1 (slices, N_D, N_RHO) of one pair of tooth
-    profiles: each slice's compliances, no stiffness where either tooth has no flank."""
+                 Ds: np.ndarray) -> np.ndarray:
+    """k_u and the integrals of k_u and k_u rho1 (3, slices, N_D, N_RHO: MeshTables.k) of
+    one pair of tooth profiles: each slice's compliances, no stiffness where either tooth
+    has no flank."""
     n = max(len(comp1), len(comp2))
-    ku = np.empty((n, N_D, N_RHO))
-    kcum = np.empty((n, N_D, N_RHO))
-    kmom = np.empty((n, N_D, N_RHO))
+    k_tab = np.empty((3, n, N_D, N_RHO))
+    ku, kcum, kmom = k_tab[KU], k_tab[KCUM], k_tab[KMOM]
     for sl in range(n):
         c1 = comp1[min(sl, len(comp1) - 1)]
         c2 = comp2[min(sl, len(comp2) - 1)]
@@ -211,7 +211,7 @@ def _pair_tables(pg: PairGeometry, comp1: list[np.ndarray], comp2: list[np.ndarr
             kr = k * rho
             kmom[sl, i, 0] = 0.0
             kmom[sl, i, 1:] = np.cumsum(0.5 * (kr[1:] + kr[:-1]) * np.diff(rho))
-    return ku, kcum, kmom
+    return k_tab
 
 
 def _profile_compliances(geo, roll: np.ndarray, youngs: float, poisson: float,
@@ -248,7 +248,7 @@ def build_tables(params) -> tuple[MeshTables, PairGeometry]:
     rho = np.linspace(rho0, pg.sq1o, N_RHO)
     Ds = np.linspace(d_lo, d_hi, N_D)
     pair = np.zeros((len(profiles1), len(profiles2)), np.int64)
-    kus, kcums, kmoms, modes = [], [], [], []
+    k_tabs, modes = [], []
     # flank gaps change no compliance: teeth alike but for them share their tables
     shape1 = [_structure(i, d) for i, d in enumerate(profiles1)]
     shape2 = [_structure(j, d) for j, d in enumerate(profiles2)]
@@ -266,19 +266,16 @@ def build_tables(params) -> tuple[MeshTables, PairGeometry]:
             if sliced:  # every slice its own table, even where they are alike
                 c1 = c1 * slices if len(c1) == 1 else c1
                 c2 = c2 * slices if len(c2) == 1 else c2
-            ku, kcum, kmom = _pair_tables(pg, c1, c2, d1, d2, roll1, roll2, rho, Ds)
+            k_tab = _pair_tables(pg, c1, c2, d1, d2, roll1, roll2, rho, Ds)
             pair[i, j] = built[key] = len(modes)
-            modes += [mode] * ku.shape[0]
-            kus.append(ku)
-            kcums.append(kcum)
-            kmoms.append(kmom)
+            modes += [mode] * k_tab.shape[1]
+            k_tabs.append(k_tab)
     grid = np.array([rho0, (N_RHO - 1) / (rho[-1] - rho0), N_RHO, d_lo,
                      (N_D - 1) / (d_hi - d_lo), N_D, pg.D0 - pg.sq2o, slices,
                      roll1[0], (N_ROLL - 1) / (roll1[-1] - roll1[0]), roll2[0],
                      (N_ROLL - 1) / (roll2[-1] - roll2[0]), N_ROLL, *wear_grid(params, pg),
                      pg.pinion.z, pg.gear.z])
-    k = np.stack([np.concatenate(kus), np.concatenate(kcums), np.concatenate(kmoms)])
-    tables = MeshTables(k, pair, np.array(modes, np.int64), teeth,
+    tables = MeshTables(np.concatenate(k_tabs, axis=1), pair, np.array(modes, np.int64), teeth,
                         _flanks(profiles1, profiles2, slices), grid)
     return tables, pg
 
