@@ -109,10 +109,10 @@ class Workspace(NamedTuple):
     """Scratch arrays of one integrator, one entry per tooth pair in the zone of action:
     line position, face span, stiffness, entry count, load per length, its log and its
     share by stiffness; and friction's quadrature points (``pts``, friction.N_PT_ROWS
-    rows). ``lines`` holds the first four, one per row (potential_energy.SIG, W_LO, W_HI,
-    KLINE, ENTRY): one array to pass to the called potential-energy kernels, not five;
-    the kernels take its rows where they are needed, so that no views of it can come
-    apart when a workspace is copied or pickled."""
+    rows). ``lines`` holds the per-pair quantities the stiffness kernels find, one row
+    each (potential_energy.SIG, W_LO, W_HI, KLINE, ENTRY): one array to pass to the
+    called potential-energy kernels, not five. Kernels take its rows where they read
+    them, and no field is a view of it: views would come apart in a pickle."""
 
     lines: np.ndarray
     wl: np.ndarray

@@ -61,9 +61,10 @@ class MeshTables(NamedTuple):
     (m/m), then Z1 and Z2.
 
     Few arrays, stacked, because a call passes every array field by field (data, shape
-    and strides): the potential-energy kernels are called, not inlined (inlined in the
-    solver's three copies of the right-hand side, they took its cold compile from 76 s to
-    133 s), and their 17 arrays cost more than the healthy pair's stiffness itself.
+    and strides), and the potential-energy kernels are called, not inlined (inlined in
+    the solver's three copies of the right-hand side, they took its cold compile from
+    76 s to 133 s): taking 7 arrays instead of 17 made a run with a cracked tooth 1.2 to
+    1.75 times as fast (bench/bench_speed.py), to the same bits.
     """
 
     k: np.ndarray
