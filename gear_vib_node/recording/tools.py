@@ -18,7 +18,6 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
-from mcap.writer import Writer
 
 from gear_vib_node.recording.bag import (
     FileStats,
@@ -29,6 +28,7 @@ from gear_vib_node.recording.bag import (
     qos_yaml,
     write_metadata,
 )
+from gear_vib_node.recording.mcapfile import McapFileWriter
 from gear_vib_node.recording.reader import (
     ARRAY_TYPE,
     META_NAME,
@@ -40,7 +40,7 @@ from gear_vib_node.recording.reader import (
     recording_files,
     summary_of,
 )
-from gear_vib_node.recording.writer import COMPRESSIONS, LIBRARY
+from gear_vib_node.recording.writer import LIBRARY, RecordOptions
 from gear_vib_node.runmeta import iso_utc
 
 _COMPRESSION_NAMES = {"": "none"}
@@ -236,8 +236,9 @@ def _copy_clean(files: list[Path], dst: Path, compression: str) -> int:
     tmp = dst.with_name(dst.name + ".part")
     count = 0
     try:
-        with open(tmp, "wb") as fh:
-            w = Writer(fh, compression=COMPRESSIONS[compression])
+        with open(tmp, "wb", buffering=0) as fh:
+            w = McapFileWriter(fh, RecordOptions.chunk_size, compression,
+                               RecordOptions.zstd_level)
             w.start(profile="ros2", library=f"{LIBRARY} recover")
             schema_ids: dict[tuple[str, bytes], int] = {}
             channel_ids: dict[str, int] = {}
@@ -263,7 +264,7 @@ def _copy_clean(files: list[Path], dst: Path, compression: str) -> int:
     return count
 
 
-def _schema_id(w: Writer, schema: Schema | None, ids: dict) -> int:
+def _schema_id(w: McapFileWriter, schema: Schema | None, ids: dict) -> int:
     if schema is None:
         return 0
     key = (schema.name, schema.data)

@@ -12,8 +12,9 @@
   (Unix ns) plus the simulation time of the chunk's first sample (wire.time_ns);
 - chunked, compressed (zstd by default, lz4 or none), split by size and/or simulated
   duration at chunk boundaries, sequential names ``<name>_<i>.mcap``;
-- after every chunk of messages the file is flushed to the OS, so a killed writer leaves
-  every completed MCAP chunk readable; a directory target also gets a rosbag2
+- every MCAP chunk goes to the OS as it completes (mcapfile.py: the messages' bytes by
+  reference, with no copy through Python buffers), so a killed writer leaves every
+  completed chunk readable; a directory target also gets a rosbag2
   ``metadata.yaml``, rewritten at every split, every METADATA_PERIOD_S while recording
   and at the end (``gear-vib recover DIR`` rewrites it from the files after a kill);
 - a free-disk guard: once less than ``min_free_bytes`` is left on the target's disk the
@@ -38,10 +39,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
-import mcap.writer as mcap_writer
-import zstandard
-from mcap.writer import CompressionType, Writer
-
 from gear_vib_node.params import COMPRESSION_NAMES, Params
 from gear_vib_node.paths import existing_folder
 from gear_vib_node.recording.bag import (
@@ -53,6 +50,7 @@ from gear_vib_node.recording.bag import (
     write_metadata,
 )
 from gear_vib_node.recording.condition import CONDITION_META, ConditionLog
+from gear_vib_node.recording.mcapfile import McapFileWriter
 from gear_vib_node.recording.reader import META_NAME
 from gear_vib_node.recording.schemas import message_definition, type_hash
 from gear_vib_node.runmeta import RunMeta
@@ -60,8 +58,6 @@ from gear_vib_node.viewing import AUDIO_META, audio_record
 from gear_vib_node.wire import Serialized
 
 LIBRARY = "gear_vib_node"
-COMPRESSIONS = dict(zip(COMPRESSION_NAMES, (CompressionType.ZSTD, CompressionType.LZ4,
-                                            CompressionType.NONE), strict=True))
 METADATA_PERIOD_S = 5.0  # wall seconds between rewrites of a bag's metadata.yaml
 DISK_CHECK_BYTES = 8 << 20  # payload between two looks at the free disk space
 
@@ -91,35 +87,6 @@ class RecordOptions:
                    int(params["record.min_free_mb"] * 1e6))
 
 
-class _LevelledZstd:
-    """Stands in for the zstandard module inside mcap.writer.
-
-    mcap's writer compresses each chunk with ``zstandard.compress(data)``, the library's
-    level 3. Simulated doubles barely compress (1.12x at level -5, 1.24x at 3), and level
-    3 costs five times the CPU of -5, CPU the node needs for simulating; this shim lets
-    ``record.zstd_level`` choose. One compressor per thread (they are not thread-safe).
-    """
-
-    level = -5
-
-    def __init__(self) -> None:
-        self._local = threading.local()
-
-    def compress(self, data: bytes) -> bytes:
-        comp = getattr(self._local, "comp", None)
-        if comp is None or self._local.level != self.level:
-            comp = self._local.comp = zstandard.ZstdCompressor(level=self.level)
-            self._local.level = self.level
-        return comp.compress(data)
-
-    def __getattr__(self, name: str):
-        return getattr(zstandard, name)
-
-
-_ZSTD = _LevelledZstd()
-mcap_writer.zstandard = _ZSTD
-
-
 class McapRecorder:
     """Writes batches of serialised messages (one batch per chunk) to MCAP files."""
 
@@ -133,7 +100,7 @@ class McapRecorder:
         self.files = FileTable(self._name_of)  # the finished ones
         self.current: FileStats | None = None  # the file being written
         self.topics: dict[str, TopicMeta] = {}
-        self._writer: Writer | None = None
+        self._writer: McapFileWriter | None = None
         self._fh: IO[bytes] | None = None
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
@@ -144,10 +111,9 @@ class McapRecorder:
         self._custom = {"gear_vib_node.version": meta.version,  # metadata.yaml's custom_data
                         "gear_vib_node.model_kind": meta.model_kind,
                         "gear_vib_node.start_time": meta.start_iso}
-        if options.compression not in COMPRESSIONS:
+        if options.compression not in COMPRESSION_NAMES:
             raise RecorderError(f"record.compression: {options.compression!r}; allowed: "
-                                f"{', '.join(COMPRESSIONS)}")
-        _ZSTD.level = options.zstd_level
+                                f"{', '.join(COMPRESSION_NAMES)}")
         self._check_disk(self.target / "x" if self.is_bag else self.target)
         self._open_next()
 
@@ -168,11 +134,12 @@ class McapRecorder:
         path = self._path_of(self.files.count)
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            self._fh = open(path, "wb")  # noqa: SIM115 - lives across many writes
+            # unbuffered: the writer hands its chunks to the kernel itself
+            self._fh = open(path, "wb", buffering=0)  # noqa: SIM115 - lives across writes
         except OSError as exc:
             raise RecorderError(f"cannot record to {path}: {exc.strerror or exc}") from exc
-        self._writer = Writer(self._fh, chunk_size=self.options.chunk_size,
-                              compression=COMPRESSIONS[self.options.compression])
+        self._writer = McapFileWriter(self._fh, self.options.chunk_size,
+                                      self.options.compression, self.options.zstd_level)
         self._writer.start(profile="ros2", library=f"{LIBRARY} {self.meta.version}")
         self._writer.add_metadata(META_NAME, self.meta.record())
         audio = audio_record(Params.from_json(self.meta.params_json))
@@ -236,7 +203,6 @@ class McapRecorder:
                 stats.add(m.topic, m.time_ns, len(m.data))
                 if m.topic.endswith("/condition"):
                     self._condition.observe(m)
-            self._fh.flush()
         except OSError as exc:
             raise RecorderError(f"writing {stats.path} failed: {exc.strerror or exc}") from exc
         if time.monotonic() >= self._metadata_due:

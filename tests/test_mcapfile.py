@@ -1,0 +1,169 @@
+"""The chunked MCAP writer (recording/mcapfile.py), checked against mcap's own readers:
+records, chunk CRCs, summary, statistics and message indexes, in every compression."""
+
+from __future__ import annotations
+
+import io
+import os
+import struct
+
+import pytest
+from mcap.exceptions import EndOfFile
+from mcap.reader import NonSeekingReader, make_reader
+from mcap.records import MessageIndex
+from mcap.stream_reader import CRCValidationError, StreamReader, get_chunk_data_stream
+
+from gear_vib_node.recording import mcapfile
+from gear_vib_node.recording.mcapfile import McapFileWriter
+
+TOPICS = ("/a", "/b", "/c")
+
+
+def payload(i: int, topic: str) -> bytes:
+    """A message of 1-40 kB whose bytes say which it is."""
+    head = f"{topic}:{i};".encode()
+    return head + bytes((i * 7 + k) % 251 for k in range(1000 + (i * 3917) % 39000))
+
+
+def write_file(path, compression: str, n: int = 60, chunk_size: int = 64 * 1024):
+    """n messages over three channels, time going up but for one step back."""
+    sent = []
+    with open(path, "wb", buffering=0) as fh:
+        w = McapFileWriter(fh, chunk_size, compression)
+        w.start(profile="ros2", library="test")
+        w.add_metadata("first", {"k": "v"})
+        sid = w.register_schema("pkg/msg/T", "ros2msg", b"float64 x")
+        cids = {t: w.register_channel(t, "cdr", sid, {"q": t}) for t in TOPICS[:2]}
+        for i in range(n):
+            if i == n // 2:  # a channel that appears mid-way
+                cids[TOPICS[2]] = w.register_channel(TOPICS[2], "cdr", sid, {"q": "c"})
+            topic = TOPICS[i % len(cids)]
+            t = 1_000_000 * i - (500_000 if i == 7 else 0)
+            data = payload(i, topic)
+            w.add_message(cids[topic], t, data, t + 1, sequence=i)
+            sent.append((topic, t, t + 1, i, data))
+        w.add_metadata("last", {"n": str(n)})
+        w.finish()
+    return sent
+
+
+@pytest.mark.parametrize("compression", ["none", "zstd", "lz4"])
+def test_every_message_reads_back_through_the_summary_with_crcs(tmp_path, compression):
+    path = tmp_path / "x.mcap"
+    sent = write_file(path, compression)
+    with open(path, "rb") as fh:
+        reader = make_reader(fh, validate_crcs=True)
+        got = [(ch.topic, m.log_time, m.publish_time, m.sequence, bytes(m.data))
+               for _, ch, m in reader.iter_messages(log_time_order=False)]
+        summary = reader.get_summary()
+        assert sorted(got, key=lambda r: r[3]) == sent
+        assert [m.log_time for _, _, m in reader.iter_messages(log_time_order=True)] == \
+            sorted(r[1] for r in sent)
+        stats = summary.statistics
+        assert stats.message_count == len(sent)
+        assert stats.channel_count == 3 and stats.schema_count == 1
+        assert stats.metadata_count == 2
+        assert stats.chunk_count == len(summary.chunk_indexes) >= 5
+        assert stats.message_start_time == min(r[1] for r in sent)
+        assert stats.message_end_time == max(r[1] for r in sent)
+        per_topic = [sum(r[0] == t for r in sent) for t in TOPICS]
+        assert stats.channel_message_counts == dict(zip((1, 2, 3), per_topic, strict=True))
+        assert {c.topic: c.metadata for c in summary.channels.values()} == {
+            "/a": {"q": "/a"}, "/b": {"q": "/b"}, "/c": {"q": "c"}}
+        assert {ci.compression for ci in summary.chunk_indexes} == {
+            mcapfile.COMPRESSION_NAMES[compression]}
+        names = [m.name for m in reader.iter_metadata()]
+        assert names == ["first", "last"]
+
+
+def chunk_messages(raw: bytes, ci) -> dict[int, tuple[int, int]]:
+    """{offset in the chunk's records: (channel id, log time)} of every message in the
+    chunk that ``ci`` indexes, read from the records themselves."""
+    chunk = next(StreamReader(io.BytesIO(raw[ci.chunk_start_offset:
+                                             ci.chunk_start_offset + ci.chunk_length]),
+                              skip_magic=True, emit_chunks=True).records)
+    stream, size = get_chunk_data_stream(chunk, validate_crc=True)
+    records = stream.read(size)
+    out = {}
+    pos = 0
+    while pos < size:
+        opcode, length = struct.unpack_from("<BQ", records, pos)
+        if opcode == 0x05:
+            cid, _, log_time = struct.unpack_from("<HIQ", records, pos + 9)
+            out[pos] = (cid, log_time)
+        pos += 9 + length
+    return out
+
+
+def test_message_indexes_point_at_their_messages(tmp_path):
+    """Each chunk's message index gives, per channel, the log time and the offset of
+    every message of that channel inside the chunk's records."""
+    path = tmp_path / "x.mcap"
+    write_file(path, "zstd")
+    raw = path.read_bytes()
+    with open(path, "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    checked = 0
+    for ci in summary.chunk_indexes:
+        at = chunk_messages(raw, ci)
+        indexed = {}
+        for cid, offset in ci.message_index_offsets.items():
+            index = next(StreamReader(io.BytesIO(raw[offset:]), skip_magic=True).records)
+            assert isinstance(index, MessageIndex) and index.channel_id == cid
+            indexed.update({o: (cid, t) for t, o in index.records})
+        assert indexed == at  # every message indexed, and nothing else
+        checked += len(at)
+    assert checked == 60
+
+
+def test_a_damaged_chunk_fails_its_crc(tmp_path):
+    path = tmp_path / "x.mcap"
+    sent = write_file(path, "none")
+    raw = bytearray(path.read_bytes())
+    at = raw.find(sent[3][4][:20])  # inside the fourth message's bytes
+    raw[at + 100] ^= 0xFF
+    with pytest.raises(CRCValidationError):
+        list(NonSeekingReader(io.BytesIO(bytes(raw)), validate_crcs=True).iter_messages())
+
+
+def test_a_file_cut_short_keeps_its_complete_chunks(tmp_path):
+    """What a killed writer leaves: every chunk written before the cut reads back."""
+    path = tmp_path / "x.mcap"
+    sent = write_file(path, "none")
+    raw = path.read_bytes()
+    with open(path, "rb") as fh:
+        chunks = make_reader(fh).get_summary().chunk_indexes
+    whole = sum(len(chunk_messages(raw, ci)) for ci in chunks[:3])
+    cut = chunks[3].chunk_start_offset + chunks[3].chunk_length // 2
+    got = []
+    with pytest.raises(EndOfFile):  # the torn chunk
+        for _, ch, m in NonSeekingReader(io.BytesIO(raw[:cut]),
+                                         validate_crcs=True).iter_messages(
+                log_time_order=False):
+            got.append((ch.topic, m.sequence))
+    assert got == [(r[0], r[3]) for r in sent[:whole]]
+
+
+def test_short_writes_go_on_where_they_stopped(tmp_path, monkeypatch):
+    """writev may write less than asked (a signal, a nearly full disk): the rest follows,
+    and the file is the same as one written whole."""
+    whole = tmp_path / "whole.mcap"
+    write_file(whole, "none", n=12)
+    real = os.writev
+
+    def short(fd, pieces):
+        total = sum(len(p) for p in pieces)
+        if total < 3:
+            return real(fd, pieces)
+        return os.write(fd, b"".join(bytes(p) for p in pieces)[:total // 3])
+
+    monkeypatch.setattr(mcapfile.os, "writev", short)
+    cut = tmp_path / "short.mcap"
+    write_file(cut, "none", n=12)
+    assert cut.read_bytes() == whole.read_bytes()
+
+
+def test_an_unknown_compression_is_refused(tmp_path):
+    with open(tmp_path / "x.mcap", "wb", buffering=0) as fh, \
+            pytest.raises(ValueError, match="compression 'gzip'; allowed: zstd, lz4, none"):
+        McapFileWriter(fh, 1024, "gzip")
