@@ -1,11 +1,13 @@
 """Recording benchmark: the cost of recording to the node, file size, loader speed.
 
 Run inside a loopback-only network namespace (``make bench`` does). Prints, in one run:
-- the node's throughput at factor 0 without and with recording (zstd, defaults), as seen
-  by a subscriber, and the loss in percent;
+- the node's throughput at factor 0 without recording, recording with zstd (the default)
+  and uncompressed, as seen by a subscriber, and the loss in percent (the median of the
+  rounds' ratios);
 - the cost of the viewing topics (viewing.py) while recording: the summary (on by
   default) against view.summary=false, and the optional waveforms and audio on top;
 - the summary's bytes per simulated minute in the file;
+- the recorder's CPU per chunk, per compression, beside the chunk's compute;
 - bytes per simulated minute at the defaults (offline recording of --seconds s, scaled);
 - the loader's speed in MB/s of file (median of 3 loads), and per compression.
 
@@ -96,6 +98,39 @@ def summary_cpu_share(chunks: int = 40, repeats: int = 5) -> str:
             f"{100 * (on - off) / (compute + off):.1f} % of a chunk's work")
 
 
+def writer_cpu(tmp: Path, chunks: int = 40, repeats: int = 5) -> str:
+    """The recorder's CPU (user + system) per 0.05 s chunk of the default stream, per
+    compression, beside the chunk's compute: McapRecorder alone, in this process."""
+    from gear_vib_node.params import Params
+    from gear_vib_node.recording.writer import McapRecorder, RecordOptions
+    from gear_vib_node.runmeta import RunMeta
+    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.streaming import StreamMessages
+
+    p = Params.resolve()
+    sim = Simulation(p)
+    t0 = time.process_time()
+    made = [sim.run_samples(p.samples_per_chunk) for _ in range(chunks)]
+    compute = (time.process_time() - t0) / chunks
+    messages = StreamMessages(p, 0)
+    batches = [messages.chunk(c) for c in made]
+    out = []
+    for comp in ("zstd", "lz4", "none"):
+        costs = []
+        for i in range(repeats):
+            rec = McapRecorder(tmp / f"cpu_{comp}_{i}.mcap", RecordOptions(compression=comp),
+                               RunMeta.of(p), {})
+            t0 = time.process_time()
+            for b in batches:
+                rec.write_batch(b)
+            rec.close()
+            costs.append((time.process_time() - t0) / chunks)
+            (tmp / f"cpu_{comp}_{i}.mcap").unlink()
+        out.append(f"{comp} {1e3 * statistics.median(costs):.2f} ms")
+    return (f"recorder CPU per chunk (median of {repeats}): {', '.join(out)}; the chunk's "
+            f"compute {1e3 * compute:.2f} ms")
+
+
 def summary_bytes_per_minute(tmp: Path, seconds: float) -> float:
     """Bytes of the summary topic's messages per simulated minute, in a zstd file."""
     from mcap.reader import make_reader
@@ -126,21 +161,28 @@ def main() -> None:
         tmp = Path(tmp)
         try:
             print("gear_vib_node recording benchmark (defaults: zstd level -5, 256 KiB chunks)")
-            plain, rec = [], []
+            runs: dict[str, list[float]] = {"plain": [], "zstd": [], "none": []}
             for _ in range(args.pairs):  # alternate, so drifts in machine load cancel
-                plain.append(node_rtf(args.fast_s))
-                rec.append(node_rtf(args.fast_s, "record.enabled=true",
-                                    f"record.path={tmp / 'node'}"))
-            p, r = statistics.median(plain), statistics.median(rec)
-            print(f"node at factor 0 (median of {args.pairs} alternating runs): {p:.1f}x "
-                  f"without recording, {r:.1f}x recording (zstd): loss "
-                  f"{100 * (1 - r / p):.1f} %")
+                runs["plain"].append(node_rtf(args.fast_s))
+                for comp in ("zstd", "none"):
+                    runs[comp].append(node_rtf(args.fast_s, "record.enabled=true",
+                                               f"record.path={tmp / comp}",
+                                               f"record.compression={comp}"))
+            p = statistics.median(runs["plain"])
+            for comp in ("zstd", "none"):
+                # each run against the plain one of its round: the machine's drifts cancel
+                ratio = statistics.median(r / q for r, q in zip(runs[comp], runs["plain"],
+                                                                 strict=True))
+                print(f"node at factor 0 (median of {args.pairs} alternating rounds): "
+                      f"{p:.1f}x without recording, {statistics.median(runs[comp]):.1f}x "
+                      f"recording ({comp}): loss {100 * (1 - ratio):.1f} %")
             viewing_cost(tmp, args)
         finally:
             rclpy.shutdown()
         print(f"summary topic: {summary_bytes_per_minute(tmp, args.seconds) / 1e6:.2f} MB "
               "per simulated minute of payload (before compression)")
         print(summary_cpu_share())
+        print(writer_cpu(tmp))
         for comp in ("zstd", "lz4", "none"):
             f = tmp / f"{comp}.mcap"
             offline_file(f, args.seconds, f"record.compression={comp}")

@@ -628,8 +628,8 @@ SCHEMA: dict[str, Param] = {
         _p("record.compression", "str", "zstd", "-", "MCAP chunk compression.",
            choices=COMPRESSION_NAMES),
         _p("record.zstd_level", "int", -5, "-",
-           "zstd level. Simulated doubles compress little at any level (1.12x at -5, 1.22x "
-           "at 1, 1.24x at 3), and the fastest level costs the node least CPU.",
+           "zstd level. Simulated doubles compress little (1.3x against none at -5 with "
+           "the default topics), and the fastest level costs the node least CPU.",
            lo=-7, hi=22),
         _p("record.chunk_size", "int", 256 * 1024, "bytes",
            "Uncompressed MCAP chunk size; a hard kill loses at most the chunk in progress. "
