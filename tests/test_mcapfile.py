@@ -71,7 +71,7 @@ def test_every_message_reads_back_through_the_summary_with_crcs(tmp_path, compre
         assert {c.topic: c.metadata for c in summary.channels.values()} == {
             "/a": {"q": "/a"}, "/b": {"q": "/b"}, "/c": {"q": "c"}}
         assert {ci.compression for ci in summary.chunk_indexes} == {
-            mcapfile.COMPRESSION_NAMES[compression]}
+            mcapfile.MCAP_COMPRESSION[compression]}
         names = [m.name for m in reader.iter_metadata()]
         assert names == ["first", "last"]
 

@@ -43,10 +43,10 @@ from mcap.records import (
     Statistics,
     SummaryOffset,
 )
-from zlib_ng.zlib_ng import crc32  # zlib's CRC-32, 4x as fast here (15 against 3.5 GB/s)
+from zlib_ng.zlib_ng import crc32  # zlib's CRC-32, 3-4x as fast here (5.4 against 1.9 GB/s)
 
 MAGIC = b"\x89MCAP0\r\n"
-COMPRESSION_NAMES = {"zstd": "zstd", "lz4": "lz4", "none": ""}  # parameter -> MCAP's name
+MCAP_COMPRESSION = {"zstd": "zstd", "lz4": "lz4", "none": ""}  # parameter -> MCAP's name
 # a Message record's header: opcode, record length, channel id, sequence, log and
 # publish time
 _MESSAGE = struct.Struct("<BQHIQQ")
@@ -81,9 +81,9 @@ class McapFileWriter:
 
     def __init__(self, fh: IO[bytes], chunk_size: int, compression: str = "zstd",
                  zstd_level: int = -5):
-        if compression not in COMPRESSION_NAMES:
+        if compression not in MCAP_COMPRESSION:
             raise ValueError(f"compression {compression!r}; allowed: "
-                             f"{', '.join(COMPRESSION_NAMES)}")
+                             f"{', '.join(MCAP_COMPRESSION)}")
         fh.flush()
         self._fd = fh.fileno()
         self._offset = fh.tell()
@@ -135,7 +135,7 @@ class McapFileWriter:
         """The chunk record and its message indexes, then a fresh chunk."""
         if not self._pieces:
             return
-        name = COMPRESSION_NAMES[self.compression].encode()
+        name = MCAP_COMPRESSION[self.compression].encode()
         if self._compress is None:
             crc = 0
             for p in self._pieces:
