@@ -107,8 +107,8 @@ def encode_multiarray(dims: Sequence[tuple[str, int, int]], rows: np.ndarray) ->
     """CDR of a std_msgs/Float64MultiArray: layout dims [(label, size, stride)], data
     offset 0, and the values of ``rows`` in C order."""
     values = np.ascontiguousarray(rows, dtype="<f8")
-    return b"".join((_multiarray_head(tuple(map(tuple, dims)), values.size),
-                     values.tobytes()))
+    # join reads the array's buffer itself: tobytes() would copy the values once more
+    return b"".join((_multiarray_head(tuple(map(tuple, dims)), values.size), values.data))
 
 
 @functools.lru_cache(maxsize=256)
