@@ -89,6 +89,7 @@ class McapFileWriter:
         self._offset = fh.tell()
         self.chunk_size = chunk_size
         self.compression = compression
+        self._name = MCAP_COMPRESSION[compression].encode()  # as the chunk records spell it
         self._compress = _compressor(compression, zstd_level)
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
@@ -135,17 +136,18 @@ class McapFileWriter:
         """The chunk record and its message indexes, then a fresh chunk."""
         if not self._pieces:
             return
-        name = MCAP_COMPRESSION[self.compression].encode()
+        name = self._name
         if self._compress is None:
             crc = 0
             for p in self._pieces:
                 crc = crc32(p, crc)
             body = self._pieces
+            stored = self._size
         else:
             raw = b"".join(self._pieces)
             crc = crc32(raw)
             body = [self._compress(raw)]
-        stored = sum(len(p) for p in body)
+            stored = len(body[0])
         length = 8 + 8 + 8 + 4 + 4 + len(name) + 8 + stored
         head = (_CHUNK_HEAD.pack(Opcode.CHUNK, length, self._chunk_start, self._chunk_end,
                                  self._size, crc)
