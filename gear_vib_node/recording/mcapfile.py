@@ -88,17 +88,13 @@ class McapFileWriter:
         self._fd = fh.fileno()
         self._offset = fh.tell()
         self.chunk_size = chunk_size
-        self.compression = compression
         self._name = MCAP_COMPRESSION[compression].encode()  # as the chunk records spell it
         self._compress = _compressor(compression, zstd_level)
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._chunk_indexes: list[ChunkIndex] = []
         self._metadata_indexes: list[MetadataIndex] = []
-        self._counts: defaultdict[int, int] = defaultdict(int)
-        self._start_time = 0
-        self._end_time = 0
-        self._n_messages = 0
+        self._counts: defaultdict[int, int] = defaultdict(int)  # messages per channel
         self._reset_chunk()
 
     # ---- the chunk in progress ---------------------------------------------------------
@@ -123,12 +119,6 @@ class McapFileWriter:
         self._pieces.append(data)
         self._size += _MESSAGE.size + len(data)
         self._counts[channel_id] += 1
-        if self._n_messages == 0:
-            self._start_time = self._end_time = log_time
-        else:
-            self._start_time = min(self._start_time, log_time)
-            self._end_time = max(self._end_time, log_time)
-        self._n_messages += 1
         if self._size > self.chunk_size:
             self._write_chunk()
 
@@ -229,11 +219,13 @@ class McapFileWriter:
         summary_start = self._offset
         summary = RecordBuilder()
         offsets = []
+        chunks = self._chunk_indexes  # every message is in one: the file's time span
         stats = Statistics(
-            message_count=self._n_messages, schema_count=len(self._schemas),
+            message_count=sum(self._counts.values()), schema_count=len(self._schemas),
             channel_count=len(self._channels), attachment_count=0,
-            metadata_count=len(self._metadata_indexes), chunk_count=len(self._chunk_indexes),
-            message_start_time=self._start_time, message_end_time=self._end_time,
+            metadata_count=len(self._metadata_indexes), chunk_count=len(chunks),
+            message_start_time=min((c.message_start_time for c in chunks), default=0),
+            message_end_time=max((c.message_end_time for c in chunks), default=0),
             channel_message_counts=dict(self._counts))
         for opcode, records in ((Opcode.SCHEMA, self._schemas),
                                 (Opcode.CHANNEL, self._channels),
