@@ -69,19 +69,26 @@ def viewing_cost(tmp: Path, args) -> None:
           f"{c:.1f}x with waveforms and audio too (cost {100 * (1 - c / a):.1f} %)")
 
 
-def summary_cpu_share(chunks: int = 40, repeats: int = 5) -> str:
-    """The summary's CPU time per chunk beside the chunk's compute and messages, in this
-    process (no node, no recording: the share it adds to the work of a chunk)."""
+def default_chunks(chunks: int):
+    """(parameters, ``chunks`` chunks of the default stream, the compute time of one chunk
+    in s, timed over 20 more)."""
     from gear_vib_node.params import Params
     from gear_vib_node.simulation import Simulation
-    from gear_vib_node.streaming import StreamMessages
 
     p = Params.resolve()
     sim = Simulation(p)
     made = [sim.run_samples(p.samples_per_chunk) for _ in range(chunks)]
     t0 = time.perf_counter()
     sim.run_samples(20 * p.samples_per_chunk)
-    compute = (time.perf_counter() - t0) / 20
+    return p, made, (time.perf_counter() - t0) / 20
+
+
+def summary_cpu_share(chunks: int = 40, repeats: int = 5) -> str:
+    """The summary's CPU time per chunk beside the chunk's compute and messages, in this
+    process (no node, no recording: the share it adds to the work of a chunk)."""
+    from gear_vib_node.streaming import StreamMessages
+
+    p, made, compute = default_chunks(chunks)
     times: dict[bool, list[float]] = {False: [], True: []}
     for _ in range(repeats):
         for on in (False, True):
@@ -101,17 +108,11 @@ def summary_cpu_share(chunks: int = 40, repeats: int = 5) -> str:
 def writer_cpu(tmp: Path, chunks: int = 40, repeats: int = 5) -> str:
     """The recorder's CPU (user + system) per 0.05 s chunk of the default stream, per
     compression, beside the chunk's compute: McapRecorder alone, in this process."""
-    from gear_vib_node.params import Params
     from gear_vib_node.recording.writer import McapRecorder, RecordOptions
     from gear_vib_node.runmeta import RunMeta
-    from gear_vib_node.simulation import Simulation
     from gear_vib_node.streaming import StreamMessages
 
-    p = Params.resolve()
-    sim = Simulation(p)
-    t0 = time.process_time()
-    made = [sim.run_samples(p.samples_per_chunk) for _ in range(chunks)]
-    compute = (time.process_time() - t0) / chunks
+    p, made, compute = default_chunks(chunks)
     messages = StreamMessages(p, 0)
     batches = [messages.chunk(c) for c in made]
     out = []
