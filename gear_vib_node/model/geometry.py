@@ -127,9 +127,13 @@ def centre_geometry(dx, dy, cx0, cy0, rb_sum):
     """
     cx = dx + cx0
     cy = dy + cy0
-    d = np.sqrt(cx * cx + cy * cy)
-    cos_a = rb_sum / d
-    if cos_a > 1.0:  # centres closer than the base circles allow: no involute action
-        cos_a = 1.0
-    sin_a = np.sqrt(1.0 - cos_a * cos_a)
-    return d, cos_a, sin_a, cx / d, cy / d
+    d2 = cx * cx + cy * cy
+    d = np.sqrt(d2)
+    inv_d = 1.0 / d
+    # sin a = sqrt(d^2 - rb_sum^2) / d: its root runs beside d's, not after the division
+    s2 = d2 - rb_sum * rb_sum
+    if s2 < 0.0:  # centres closer than the base circles allow: no involute action
+        s2 = 0.0
+    cos_a = min(rb_sum * inv_d, 1.0)
+    sin_a = np.sqrt(s2) * inv_d
+    return d, cos_a, sin_a, cx * inv_d, cy * inv_d
