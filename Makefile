@@ -59,6 +59,7 @@ lint: $(STAMP)
 bench: $(KSTAMP)
 	$(BIN)/python bench/bench_solver.py
 	$(BIN)/python bench/bench_speed.py --windows 200 --duration 10
+	$(BIN)/python bench/bench_accuracy.py --atol 1e-9 2e-9
 	$(BIN)/python bench/bench_measurement.py
 	$(NETNS) 'ip link set lo up && $(BIN)/python bench/bench_node.py && \
 		$(BIN)/python bench/bench_recording.py && exec $(BIN)/python bench/bench_sweep.py'
