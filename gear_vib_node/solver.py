@@ -4,7 +4,9 @@ The integrator never steps to a chunk boundary. It steps on its own grid, and ea
 time is filled by the step that contains it, from the step's quartic dense-output
 polynomial (Shampine's, as in scipy's RK45). A step that reaches past the end of a chunk
 is kept in the carried state and serves the next chunk's first samples. A run cut into
-chunks therefore performs the very same floating-point operations as one long run.
+chunks therefore performs the very same floating-point operations as one long run. Nor
+are the steps fitted to the output samples, though a step that ended on one would give
+that sample's channels with its last evaluation: docs/MODEL.md section 9 says why.
 
 Error control: the usual weighted RMS norm, with tolerance atol_i + rtol*max(|y_old|,|y_new|)
 per component. Velocities get atol * VELOCITY_SCALE (a 1 kHz angular frequency), so one
