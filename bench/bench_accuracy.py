@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from gear_vib_node.errors import ParamError
 from gear_vib_node.params import Params, parse_assignment
 from gear_vib_node.simulation import Simulation
 
@@ -54,7 +55,12 @@ def main() -> None:
     if bad or not args.duration > 0.0:
         ap.error(f"--atol {bad} --duration {args.duration}: allowed atol > 0 m and "
                  "duration > 0 s")
-    case = dict(parse_assignment(s) for s in args.set)
+    try:  # every set the runs use, checked before the reference's minute of work
+        case = dict(parse_assignment(s) for s in args.set)
+        for atol in args.atol:
+            Params.resolve(overrides={**case, "solver.atol": atol})
+    except ParamError as e:
+        ap.error(str(e))
     t0 = time.perf_counter()
     ref, _ = solve({**case, "solver.rtol": 1e-11, "solver.atol": 1e-15}, args.duration)
     print(f"reference (rtol 1e-11, atol 1e-15 m) in {time.perf_counter() - t0:.0f} s "
