@@ -237,11 +237,11 @@ def advance(t_out, y, f, y_old, K, sc, ws, m, rtol, atol, max_step, out_y, out_a
     at each call of the right-hand side). Returns (status, n_filled).
 
     The stepping fills the states; the channels of the filled samples are evaluated
-    after it, in a loop of their own. A step's stages wait each for the last, but the
-    samples' evaluations are independent, and alone in their loop the processor runs one
-    sample's into the next: 1.03x the solver's rate (quartiles 1.02-1.05, bench_speed
-    against the parent), with the same results to the bit. It also leaves the step loop
-    one inlined right-hand side instead of two.
+    after it, in a loop of their own. Each stage of a step waits for the one before it,
+    but the samples' evaluations are independent of each other, and alone in their loop
+    the processor overlaps one with the next: 1.03x the solver's rate (quartiles
+    1.02-1.05, bench_speed against the parent), with the same results to the bit. The
+    step loop also keeps one inlined right-hand side instead of two.
     """
     n = y.size
     y_new = scratch[0]
