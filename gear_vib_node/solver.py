@@ -306,12 +306,10 @@ def advance(t_out, y, f, y_old, K, sc, ws, m, rtol, atol, max_step, out_y, out_a
             y_old[i] = y[i]
             y[i] = y_new[i]
             f[i] = K[6, i]
-        finite = True
         for i in range(n):
             if not np.isfinite(y[i]):
-                finite = False
-        if not finite:
-            status = STATUS_NOT_FINITE
+                status = STATUS_NOT_FINITE
+        if status != STATUS_OK:
             break
         sc[S_TOLD] = t
         sc[S_T] = t + h
