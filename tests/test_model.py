@@ -259,6 +259,22 @@ def test_chunked_run_equals_single_run():
     assert rel < 1e-9
 
 
+def test_a_state_gone_non_finite_ends_in_a_solver_error_naming_the_time():
+    """Every trial step from a NaN state has a NaN error and is quartered, until the step
+    underflows: advance stops there and says so, instead of looping or returning NaNs."""
+    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.solver import STATUS_STEP_UNDERFLOW, SolverError
+
+    sim = Simulation(Params.resolve())
+    sim.run_for(0.002)
+    t_fail = sim.solver_time
+    sim.state.y[0] = np.nan
+    with pytest.raises(SolverError, match="step size underflow") as info:
+        sim.run_for(0.002)
+    assert info.value.status == STATUS_STEP_UNDERFLOW
+    assert info.value.t == t_fail
+
+
 # the accuracy stated in README and bench: relative RMS error of dte_loa at the defaults
 STATED_ACCURACY = 5e-5
 
