@@ -25,6 +25,7 @@ from gear_vib_node.simulation import Simulation
 
 CHANNELS = ("dte_loa", "mesh_force", "acc_y1")
 TRANSIENT_S = 0.05  # the start-up transient, skipped before the compared window
+REFERENCE = {"solver.rtol": 1e-11, "solver.atol": 1e-15}  # the tight reference's tolerances
 
 
 def solve(over: dict, duration: float) -> tuple[dict, dict]:
@@ -51,18 +52,16 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a parameter of the case (repeatable)")
     args = ap.parse_args()
-    bad = [a for a in args.atol if not a > 0.0]
-    if bad or not args.duration > 0.0:
-        ap.error(f"--atol {bad} --duration {args.duration}: allowed atol > 0 m and "
-                 "duration > 0 s")
-    try:  # every set the runs use, checked before the reference's minute of work
+    if not args.duration > 0.0:
+        ap.error(f"--duration {args.duration}: allowed duration > 0 s")
+    try:  # every set the runs use (--atol included), checked before the reference's work
         case = dict(parse_assignment(s) for s in args.set)
         for atol in args.atol:
             Params.resolve(overrides={**case, "solver.atol": atol})
     except ParamError as e:
         ap.error(str(e))
     t0 = time.perf_counter()
-    ref, _ = solve({**case, "solver.rtol": 1e-11, "solver.atol": 1e-15}, args.duration)
+    ref, _ = solve({**case, **REFERENCE}, args.duration)
     print(f"reference (rtol 1e-11, atol 1e-15 m) in {time.perf_counter() - t0:.0f} s "
           f"(compiling included); {args.duration:g} s after {TRANSIENT_S:g} s; case {case}")
     print("atol (m)   steps/s  rejected/s  step evals/s   peak dte error (m)   "

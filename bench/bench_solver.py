@@ -136,19 +136,13 @@ def baseline_rtf(duration: float, fs: float) -> dict:
 
 def accuracy(duration: float) -> tuple[float, float]:
     """Relative RMS error of dte_loa at the defaults vs a tight reference, and vs its
-    fluctuating part (std), over ``duration`` s after 0.05 s."""
-    from gear_vib_node.params import Params
-    from gear_vib_node.simulation import Simulation
+    fluctuating part (std), over ``duration`` s after bench_accuracy's transient."""
+    from bench_accuracy import REFERENCE, rel_rms, solve
 
-    def dte(over: dict) -> np.ndarray:
-        sim = Simulation(Params.resolve(overrides=over))
-        sim.skip(0.05)
-        return sim.run_for(duration).channel("dte_loa").copy()
-
-    ref = dte({"solver.rtol": 1e-11, "solver.atol": 1e-15})
-    got = dte({})
-    err = np.sqrt(np.mean((got - ref) ** 2))
-    return err / np.sqrt(np.mean(ref**2)), err / np.std(ref)
+    ref = solve(REFERENCE, duration)[0]["dte_loa"]
+    got = solve({}, duration)[0]["dte_loa"]
+    rel = rel_rms(got, ref)
+    return rel, rel * np.sqrt(np.mean(ref**2)) / np.std(ref)
 
 
 def main() -> None:
