@@ -293,6 +293,22 @@ def test_outputs_carry_the_tacho_and_the_scenario(tmp_path):
         assert "ramp: {operating.speed_rpm: 1800}" in text
 
 
+def test_a_change_inside_a_chunk_is_one_entry_of_the_condition_metadata(tmp_path):
+    """A speed set at 0.03 s, inside the second 0.02 s chunk: that chunk's condition message
+    has two rows (its start, the change), and the file's ground truth lists the start and the
+    change, nothing else, each with its own time."""
+    from gear_vib_node.recording.reader import load
+
+    path = _write(tmp_path, "steps:\n  - at: 0.03\n    set: {operating.speed_rpm: 1200}\n")
+    out = tmp_path / "x.mcap"
+    assert main(["simulate", "--duration", "0.1", "--scenario", str(path), "--out", str(out),
+                 "--quiet", "--set", "output.chunk_s=0.02"]) == 0
+    rec = load(out)
+    assert [(round(r["t"], 9), r["speed_rpm"]) for r in rec.condition_log] == [
+        (0.0, 1000.0), (0.03, 1200.0)]
+    assert np.round(rec.condition["t"], 9).tolist() == [0.0, 0.02, 0.03, 0.04, 0.06, 0.08]
+
+
 def test_plot_draws_an_order_map(tmp_path):
     path = _write(tmp_path, """
 steps:

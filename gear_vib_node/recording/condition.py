@@ -28,8 +28,9 @@ class ConditionLog:
 
     def observe(self, msg: Serialized) -> None:
         """Take a condition message (absolute topic ending in ``condition``)."""
-        _, table = decode_multiarray(msg.data)
-        for row in np.atleast_2d(table):
+        dims, values = decode_multiarray(msg.data)
+        # the data is flat: a chunk where a value changes has two or more rows
+        for row in np.reshape(values, (dims[0][1], dims[1][1])):
             if not self.rows or list(row[1:]) != self.rows[-1][1:]:
                 self.rows.append([float(x) for x in row])
 
