@@ -304,18 +304,22 @@ def test_a_live_fault_severity_takes_effect_at_the_next_chunk(listener):
 
 def test_the_node_runs_a_scenario_and_its_condition_shows_the_values(listener, tmp_path):
     """A scenario on the node: the speed set at 2.02 s is in the condition from the row at
-    2.02 s on, and `end: stop` ends the node by itself, exit 0."""
+    2.02 s on, and `end: stop` ends the node by itself, exit 0.
+
+    The row at the change itself is checked in the node's recording, which has every row
+    whatever discovery does: on a loaded CI machine this subscriber was once matched only
+    at 2.1 s. What did arrive live must be those same rows, up to the last chunk."""
     from std_msgs.msg import Float64MultiArray
+
+    from gear_vib_node.recording import load
 
     path = tmp_path / "s.yaml"
     path.write_text("end: stop\nsteps:\n  - at: 0.0\n    set: {operating.speed_rpm: 600}\n"
                     "  - at: 2.02\n    set: {operating.speed_rpm: 1200}\n"
-                    "  - at: 3.0\n    hold: true\n")
-    # factor 1: the run lasts 3 s of wall time, time enough for discovery to match this
-    # subscriber before the change at 2.02 s even on a loaded machine (at factor 3 the
-    # whole run was over in 0.5 s, and twice under load nothing arrived; with the change
-    # at 0.52 s a loaded CI run's first row was at 1.0 s)
+                    "  - at: 4.0\n    hold: true\n")
+    # factor 1: 4 s of wall time, for discovery to match this subscriber before the end
     node = NodeProcess("realtime.factor=1", "qos.condition.depth=100", "output.chunk_s=0.05",
+                       "record.enabled=true", f"record.path={tmp_path / 'rec'}",
                        args=("run", "--scenario", str(path)))
     try:
         listener.subscribe(Float64MultiArray, node.topic("condition"), reliable=True,
@@ -323,10 +327,19 @@ def test_the_node_runs_a_scenario_and_its_condition_shows_the_values(listener, t
         code = node.proc.wait(timeout=60)
     finally:
         node.stop()
-    assert code == 0 and "the scenario ended the run at 3 s" in node.output()
-    rows = np.vstack([table(m)[1] for m in listener.messages[node.topic("condition")]])
-    cols = table(listener.messages[node.topic("condition")][0])[0]
-    t, rpm = rows[:, 0], rows[:, cols.index("speed_rpm")]
-    assert t.max() < 3.0 and t.max() >= 2.9  # the last chunk, up to the end
+    assert code == 0 and "the scenario ended the run at 4 s" in node.output()
+    (bag,) = (tmp_path / "rec").iterdir()
+    rec = load(bag)
+    t, rpm = rec.condition["t"], rec.condition["speed_rpm"]
+    assert t.max() < 4.0 and t.max() >= 3.9  # the last chunk, up to the end
     assert np.all(rpm[t < 2.02] == 600.0) and np.all(rpm[t >= 2.02] == 1200.0)
     assert np.any(np.isclose(t, 2.02, atol=1 / FS))  # the change has its own row
+
+    live = listener.messages[node.topic("condition")]
+    assert live, "no condition row reached the subscriber in 4 s"
+    cols = table(live[0])[0]
+    rows = np.vstack([table(m)[1] for m in live])
+    idx = np.searchsorted(t, rows[:, 0])
+    assert np.all(idx < t.size) and np.array_equal(t[idx], rows[:, 0])
+    assert np.array_equal(rpm[idx], rows[:, cols.index("speed_rpm")])
+    assert rows[-1, 0] == t.max()  # reliable: the last chunk's row arrived too
