@@ -31,6 +31,7 @@ import numpy as np
 from gear_vib_node.layouts import TopicSpec, column_indices, layout_dims, load_topics
 from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.measurement.tacho import Tacho
+from gear_vib_node.osthreads import name_this_thread
 from gear_vib_node.pacing import Pacer, PacingStats
 from gear_vib_node.params import ParamError, Params
 from gear_vib_node.simulation import Chunk, Simulation
@@ -47,6 +48,10 @@ from gear_vib_node.wire import (
 )
 
 Emit = Callable[[list[Serialized]], None]
+
+# the threads' names in the OS (osthreads.py: what top -H and /proc show)
+COMPUTE_THREAD = "gvn-compute"
+PUBLISH_THREAD = "gvn-publish"
 
 
 class StreamMessages:
@@ -229,6 +234,7 @@ class Pipeline:
 
     # ---- threads -----------------------------------------------------------------
     def _compute_loop(self) -> None:
+        name_this_thread(COMPUTE_THREAD)
         applied = 0
         factor = self.live.latest["realtime.factor"]
         while not self._stop.is_set():
@@ -271,6 +277,7 @@ class Pipeline:
                           - self.sim.next_index))
 
     def _publish_loop(self) -> None:
+        name_this_thread(PUBLISH_THREAD)
         while True:
             try:
                 item = self._queue.get(timeout=0.1)

@@ -98,3 +98,51 @@ def test_ring_buffer_keeps_the_newest_window_in_order():
         buf.push(np.arange(start, start + 7, dtype=float)[:, None])
     assert buf.ready
     assert np.array_equal(buf.window()[:, 0], np.arange(27, 35, dtype=float))
+
+
+def _os_thread_names() -> list[str]:
+    """The names the OS shows for this process's threads (/proc: Linux)."""
+    from pathlib import Path
+
+    return [(task / "comm").read_text().strip()
+            for task in Path("/proc/self/task").iterdir()]
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"),
+                    reason="thread names are read from /proc")
+def test_the_pipeline_and_the_recorder_threads_carry_their_names_in_the_os(tmp_path):
+    """top -H and ps -L tell the solver's thread from the publisher and the recorder: each
+    names itself, and the names are gone once the threads end."""
+    from gear_vib_node.outlets import topic_qos
+    from gear_vib_node.params import Params
+    from gear_vib_node.recording.writer import (
+        RECORDER_THREAD,
+        BackgroundRecorder,
+        McapRecorder,
+        RecordOptions,
+    )
+    from gear_vib_node.runmeta import RunMeta
+    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.streaming import COMPUTE_THREAD, PUBLISH_THREAD, LiveParams, Pipeline
+
+    params = Params.resolve(overrides={"realtime.factor": 0.0, "output.chunk_s": 0.01})
+    recorder = BackgroundRecorder(McapRecorder(tmp_path / "x.mcap", RecordOptions.of(params),
+                                               RunMeta.of(params, 0, ""),
+                                               topic_qos(params, "/")))
+    published = threading.Event()
+
+    def emit(batch):
+        recorder.write_batch(batch)
+        published.set()
+
+    pipeline = Pipeline(Simulation(params), LiveParams(params), emit, lambda text: None)
+    pipeline.start()
+    try:
+        assert published.wait(60)
+        names = _os_thread_names()
+    finally:
+        pipeline.request_stop()
+        assert pipeline.join(30)
+        recorder.close()
+    assert {COMPUTE_THREAD, PUBLISH_THREAD, RECORDER_THREAD} <= set(names), names
+    assert not {COMPUTE_THREAD, PUBLISH_THREAD, RECORDER_THREAD} & set(_os_thread_names())

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
+from gear_vib_node.osthreads import name_this_thread
 from gear_vib_node.params import COMPRESSION_NAMES, Params
 from gear_vib_node.paths import existing_folder
 from gear_vib_node.recording.bag import (
@@ -60,6 +61,7 @@ from gear_vib_node.wire import Serialized
 LIBRARY = "gear_vib_node"
 METADATA_PERIOD_S = 5.0  # wall seconds between rewrites of a bag's metadata.yaml
 DISK_CHECK_BYTES = 8 << 20  # payload between two looks at the free disk space
+RECORDER_THREAD = "gvn-recorder"  # the background writer's name in the OS (osthreads.py)
 
 
 class RecorderError(OSError):
@@ -290,6 +292,7 @@ class BackgroundRecorder:
         self._queue.put(messages)
 
     def _run(self) -> None:
+        name_this_thread(RECORDER_THREAD)
         while True:
             batch = self._queue.get()
             if batch is None:
