@@ -4,7 +4,9 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
 - the bare solver's real-time factor (same chunking as the node, in this process);
 - what a second busy thread leaves of it (two solvers at once, in two threads);
 - the node's throughput at factor 0 (simulated s per wall s, from the time column a real
-  subscriber in this process receives) and its ratio to the bare solver;
+  subscriber in this process receives) and its ratio to the bare solver, with the CPU
+  each of the node's busiest threads takes per simulated second (by OS name: gvn-compute,
+  gvn-publish, ...) beside the bare solver's;
 - at factor 1 over ``--paced-s`` seconds: publication jitter p50/p99 (the node's own
   lateness against its deadlines, from /diagnostics), the lateness of message arrival at
   the subscriber, the node's CPU use (from /proc), and overruns.
@@ -21,6 +23,7 @@ import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -93,6 +96,21 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def thread_cpu_seconds(pid: int) -> dict[str, float]:
+    """utime + stime (s) of each of a process's threads by its OS name (the node's own
+    threads name themselves: osthreads.py); threads of one name are summed."""
+    out: dict[str, float] = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            name = (task / "comm").read_text().strip()
+            fields = (task / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:  # the thread ended meanwhile
+            continue
+        ticks = int(fields[11]) + int(fields[12])
+        out[name] = out.get(name, 0.0) + ticks / os.sysconf("SC_CLK_TCK")
+    return out
+
+
 def start_node(ns: str, *sets: str) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "gear_vib_node", "--set", "node.status_period_s=0"]
     for s in sets:
@@ -142,18 +160,27 @@ class Probe:
             raise RuntimeError("no dte message from the node")
 
 
-def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast") -> float:
+def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast",
+                     threads: dict[str, float] | None = None) -> float:
     """The node's throughput at factor 0 (simulated s per wall s), from the time column a
-    subscriber receives over ``seconds`` of wall time, after 2 s of start-up."""
+    subscriber receives over ``seconds`` of wall time, after 2 s of start-up. ``threads``,
+    if given, receives the CPU (s) each of the node's threads took per simulated second
+    over the same window, by OS name."""
     proc = start_node(ns, "realtime.factor=0", *sets)
     probe = Probe(ns)
     try:
         probe.wait_first()
         probe.spin_for(2.0)  # past start-up
         n0 = len(probe.arrivals)
+        cpu0 = thread_cpu_seconds(proc.pid)
         probe.spin_for(seconds)
+        cpu1 = thread_cpu_seconds(proc.pid)
         seg = probe.arrivals[n0:]
-        return (seg[-1][1] - seg[0][1]) / (seg[-1][0] - seg[0][0])
+        simulated = seg[-1][1] - seg[0][1]
+        if threads is not None:
+            threads.update({name: (c - cpu0.get(name, 0.0)) / simulated
+                            for name, c in cpu1.items()})
+        return simulated / (seg[-1][0] - seg[0][0])
     finally:
         proc.terminate()
         proc.wait(60)  # a recording node finishes its file first
@@ -207,12 +234,17 @@ def main() -> None:
               "1000 rpm, 51.2 kHz, 0.05 s chunks)")
         bare = bare_solver_rtf(10.0)
         share = parallel_share()
-        fast = node_rtf_factor0(args.fast_s)
+        threads: dict[str, float] = {}
+        fast = node_rtf_factor0(args.fast_s, threads=threads)
         print(f"bare solver real-time factor (median of 3 x 10 s): {bare:.1f}x")
         print(f"two solvers at once, in two threads: each at {100 * share:.0f} % of one "
               f"alone (the ceiling of computing beside publishing on this machine)")
         print(f"node at factor 0, throughput seen by a subscriber: {fast:.1f}x "
               f"= {100 * fast / bare:.0f} % of the bare solver")
+        busiest = sorted(threads.items(), key=lambda kv: -kv[1])[:4]
+        print("  CPU per simulated s by thread: " + ", ".join(
+            f"{name} {1e3 * c:.1f} ms ({100 * c * fast:.0f} % of a core)"
+            for name, c in busiest) + f"; the bare solver {1e3 / bare:.1f} ms")
         paced = node_paced(args.paced_s)
         print(f"node at factor 1 for {args.paced_s:g} s ({paced['chunks']} chunks): "
               f"publish jitter p50 {paced['jitter_p50_ms']:.2f} ms, p99 "
