@@ -48,6 +48,8 @@ from gear_vib_node.wire import (
 )
 
 Emit = Callable[[list[Serialized]], None]
+# whether anyone takes a topic (msgs_doc's relative name) this chunk; None: every topic
+Wanted = Callable[[str], bool] | None
 
 # the threads' names in the OS (osthreads.py: what top -H and /proc show)
 COMPUTE_THREAD = "gvn-compute"
@@ -84,26 +86,36 @@ class StreamMessages:
         rate = self.sensors.rate_hz if self.sensors is not None else self.fs
         self.view = ViewMessages(params, columns, start_ns, rate)
 
-    def chunk(self, chunk: Chunk) -> list[Serialized]:
+    def chunk(self, chunk: Chunk, wanted: Wanted = None) -> list[Serialized]:
         """Every sample stream of one chunk, its tachometer, the sensor samples it
-        completes, its ground truth, and the spectrum when one is due."""
+        completes, its ground truth, and the spectrum when one is due.
+
+        ``wanted(topic)`` (msgs_doc's relative names; None: every topic) leaves out the
+        messages nobody takes, and the work of making them: what carries state from chunk
+        to chunk (the tachometer's edges, the sensor chain, the spectrum's window) still
+        runs, so a topic taken later carries what it would have carried all along. The
+        condition always goes: a recording must say what was wrong and when."""
+        want = wanted or _every
         table = chunk.table()
         t0 = time_ns(float(chunk.t[0]), self.start_ns)
         out = [Serialized(name, MULTIARRAY_TYPE, array_bytes(self.topics[name],
                                                              table[:, cols]), t0)
-               for name, cols in self._columns.items()]
+               for name, cols in self._columns.items() if want(name)]
         channels = chunk.channels()
-        levels = np.column_stack([chunk.t, *self.tacho.levels(channels).values()])
-        out.append(Serialized("tacho", MULTIARRAY_TYPE, array_bytes(self.topics["tacho"],
-                                                                    levels), t0))
+        if want("tacho"):
+            levels = np.column_stack([chunk.t, *self.tacho.levels(channels).values()])
+            out.append(Serialized("tacho", MULTIARRAY_TYPE,
+                                  array_bytes(self.topics["tacho"], levels), t0))
         pulses = self.tacho.pulses(channels)
-        if pulses.size:  # no empty tables: readers disagree on an empty array's padding
+        # no empty tables: readers disagree on an empty array's padding
+        if pulses.size and want("tacho_pulses"):
             out.append(Serialized("tacho_pulses", MULTIARRAY_TYPE,
                                   array_bytes(self.topics["tacho_pulses"], pulses), t0))
         rows = None
         if self.sensors is not None:
             rows = self.sensors.process(chunk.first_index, chunk.states, chunk.values).table
-            if rows.size:  # the first chunks of a run may not complete a sensor sample
+            # the first chunks of a run may not complete a sensor sample
+            if rows.size and want("sensor"):
                 out.append(Serialized("sensor", MULTIARRAY_TYPE,
                                       array_bytes(self._sensor_spec, rows),
                                       time_ns(float(rows[0, 0]), self.start_ns)))
@@ -114,16 +126,22 @@ class StreamMessages:
         self._spectrum.push(table[:, self._spectrum_cols])
         self._chunks += 1
         spectrum = None
-        if self._spectrum.ready and self._chunks % self._every == 0:
-            spec = self.topics["spectrum"]
+        due = self._spectrum.ready and self._chunks % self._every == 0
+        if due and (want("spectrum") or self.view.takes_spectrum(want)):
             spectrum = (self._spectrum.spectrum(), time_ns(float(chunk.t[-1]), self.start_ns))
-            out.append(Serialized("spectrum", MULTIARRAY_TYPE, array_bytes(spec, spectrum[0]),
-                                  spectrum[1]))
-        out += self.view.messages(table, self._columns, t0, rows, spectrum)
-        if self.clock:
+            if want("spectrum"):
+                out.append(Serialized("spectrum", MULTIARRAY_TYPE,
+                                      array_bytes(self.topics["spectrum"], spectrum[0]),
+                                      spectrum[1]))
+        out += self.view.messages(table, self._columns, t0, rows, spectrum, want)
+        if self.clock and want("/clock"):
             end = time_ns((chunk.first_index + len(chunk)) / self.fs, self.start_ns)
             out.append(Serialized("/clock", CLOCK_TYPE, encode_clock(end), end))
         return out
+
+
+def _every(topic: str) -> bool:  # noqa: ARG001 - the Wanted of a caller that takes all
+    return True
 
 
 def array_bytes(spec: TopicSpec, rows: np.ndarray) -> bytes:
@@ -185,10 +203,11 @@ class Pipeline:
     """Computes chunks ahead and publishes them on schedule through ``emit``."""
 
     def __init__(self, sim: Simulation, live: LiveParams, emit: Emit,
-                 on_error: Callable[[str], None], start_ns: int = 0):
+                 on_error: Callable[[str], None], start_ns: int = 0, wanted: Wanted = None):
         self.sim = sim
         self.live = live
         self.emit = emit
+        self.wanted = wanted
         self.on_error = on_error
         params = live.latest
         self.messages = StreamMessages(params, start_ns)
@@ -316,6 +335,6 @@ class Pipeline:
 
     def publish(self, chunk: Chunk) -> None:
         """Serialise one chunk's messages once and hand them to ``emit``."""
-        self.emit(self.messages.chunk(chunk))
+        self.emit(self.messages.chunk(chunk, self.wanted))
         self.sim_time = (chunk.first_index + len(chunk)) / self.sim.fs
         self.solver = self.sim.solver_stats()

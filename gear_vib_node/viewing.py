@@ -16,6 +16,7 @@ neither draws them as waveforms. Three additions (msgs_doc/topics.yaml):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,16 +108,25 @@ class ViewMessages:
         self._dims_label = (",".join(STATISTICS), label(self.channels))
         self.audio_clipped = 0
 
+    def takes_spectrum(self, wanted: Callable[[str], bool]) -> bool:
+        """Whether a wanted waveform shows a spectrum's channel."""
+        return any(w.source == "spectrum" and wanted(w.topic) for w in self.waveforms)
+
     def messages(self, model: np.ndarray, model_columns: dict[str, np.ndarray],
                  t0_ns: int, sensor_rows: np.ndarray | None,
-                 spectrum: tuple[np.ndarray, int] | None) -> list[Serialized]:
+                 spectrum: tuple[np.ndarray, int] | None,
+                 wanted: Callable[[str], bool] | None = None) -> list[Serialized]:
         """The additions for one chunk: ``model`` its table (t first), ``model_columns``
         topic -> its columns' indices in the table; ``sensor_rows`` the sensor message's
-        rows (t first) or None; ``spectrum`` (rows, time ns) when one is published."""
+        rows (t first) or None; ``spectrum`` (rows, time ns) when one is published.
+        ``wanted(topic)`` leaves out the summary and the waveforms nobody takes (None:
+        nothing is left out); the audio always goes, since its clipping is counted."""
         out = []
-        if self.summary:
+        if self.summary and (wanted is None or wanted("summary")):
             out.append(self._summary(model, sensor_rows, t0_ns))
         for w in self.waveforms:
+            if wanted is not None and not wanted(w.topic):
+                continue
             msg = self._waveform(w, model, model_columns, t0_ns, sensor_rows, spectrum)
             if msg is not None:
                 out.append(msg)

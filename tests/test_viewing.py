@@ -236,3 +236,40 @@ def test_echo_shows_the_summarys_latest_statistics_per_channel(viewed):
     assert float(row.split()[1]) == pytest.approx(rec.summary["rms"]["pinion_bearing_y"][1],
                                                   rel=1e-4)
     assert len(lines) == 2 + 28
+
+
+def test_messages_nobody_takes_are_left_out_and_a_topic_taken_later_is_unchanged():
+    """The node serialises only what a subscriber or the recording takes. While only dte
+    and a spectrum waveform are taken, only they (and the condition) are made, the spectrum
+    still computed for its waveform; once every topic is taken, every message is the same
+    to the byte as from a stream that made them all along: the tachometer's edges, the
+    sensor chain and the spectrum's window ran meanwhile."""
+    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.streaming import StreamMessages
+
+    params = Params.resolve(overrides={"view.waveforms": WAVES, "node.publish_clock": True,
+                                       "tacho.pulses_per_rev": 5000})
+    # 5000 pulses per revolution: an edge between any two samples, so between two chunks
+    sim = Simulation(params)
+    chunks = [sim.run_samples(params.samples_per_chunk) for _ in range(10)]
+    every, some = StreamMessages(params), StreamMessages(params)
+    few = {"dte", "waveform/spectrum/acc_y1"}
+    seen_spectrum_wave = False
+    for i, chunk in enumerate(chunks):
+        full = {m.topic: m for m in every.chunk(chunk)}
+        if i < 5:
+            got = {m.topic: m for m in some.chunk(chunk, lambda t: t in few)}
+            assert set(got) <= few | {"condition"} and "dte" in got and "condition" in got
+            assert got["dte"].data == full["dte"].data
+            if "waveform/spectrum/acc_y1" in got:
+                seen_spectrum_wave = True
+                assert "spectrum" in full and "spectrum" not in got
+                assert got["waveform/spectrum/acc_y1"].data == \
+                    full["waveform/spectrum/acc_y1"].data
+        else:
+            got = {m.topic: m for m in some.chunk(chunk)}
+            assert set(got) == set(full)
+            for topic, m in full.items():
+                assert got[topic].data == m.data and got[topic].time_ns == m.time_ns, topic
+    assert seen_spectrum_wave  # the 4th chunk: the first window full, a spectrum due
+    assert "tacho_pulses" in full and "sensor" in full and "summary" in full

@@ -72,6 +72,10 @@ class RecordingSession:
     def failed(self) -> bool:
         return self.state == FAILED
 
+    def takes(self, topic: str) -> bool:
+        """Whether the recording, still running, keeps ``topic`` (absolute)."""
+        return self._recorder is not None and wanted(topic, self.topics)
+
     def write(self, batch: list[Serialized]) -> str | None:
         """Queue the wanted messages of a batch; returns the reason if recording just
         failed (once), else None."""

@@ -113,7 +113,8 @@ class GearVibNode(Node):
         self.errors = Errors()
         self.sim = Simulation(params)
         warm_up(self.sim)
-        self.pipeline = Pipeline(self.sim, self.bridge.live, self._emit, self._error)
+        self.pipeline = Pipeline(self.sim, self.bridge.live, self._emit, self._error,
+                                 wanted=self._wanted)
         made = published_topics(params, self.pipeline.messages.sensors is not None)
         self._pubs = {
             name: self.create_publisher(_MSG_TYPES[spec.type], name,
@@ -211,6 +212,19 @@ class GearVibNode(Node):
             failure = self.recording.write(resolved)
             if failure:
                 self._error(failure)
+
+    def _wanted(self, name: str) -> bool:
+        """Whether anyone takes topic ``name`` (msgs_doc's relative name) this chunk: a
+        matched subscriber, or the recording. What nobody takes is neither serialised nor
+        published; the topics are volatile, so a subscriber that matches later gets the
+        same messages from then on as if they had been published all along."""
+        pub = self._pubs.get(name)
+        if pub is not None and pub.get_subscription_count() > 0:
+            return True
+        if self.recording is None:
+            return False
+        resolved = pub.topic_name if pub is not None else self._recorded_only.get(name)
+        return resolved is not None and self.recording.takes(resolved)
 
     def _error(self, text: str) -> None:
         self.errors.add(text)
