@@ -4,9 +4,10 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
 - the bare solver's real-time factor (same chunking as the node, in this process);
 - what a second busy thread leaves of it (two solvers at once, in two threads);
 - the node's throughput at factor 0 (simulated s per wall s, from the time column a real
-  subscriber in this process receives) and its ratio to the bare solver, with the CPU
-  each of the node's busiest threads takes per simulated second (by OS name: gvn-compute,
-  gvn-publish, ...) beside the bare solver's;
+  subscriber in this process receives) and its ratio to the bare solver, with a
+  subscriber to dte alone (the node serialises only what is taken) and to every topic;
+  each with the CPU that the node's busiest threads take per simulated second (by OS
+  name: gvn-compute, gvn-publish, ...) beside the bare solver's;
 - at factor 1 over ``--paced-s`` seconds: publication jitter p50/p99 (the node's own
   lateness against its deadlines, from /diagnostics), the lateness of message arrival at
   the subscriber, the node's CPU use (from /proc), and overruns.
@@ -120,9 +121,11 @@ def start_node(ns: str, *sets: str) -> subprocess.Popen:
 
 
 class Probe:
-    """A subscriber to dte and /diagnostics."""
+    """A subscriber to dte and /diagnostics; ``every_topic``: to every other topic the
+    node publishes at the defaults too, as serialised bytes (no decoding: the cost of a
+    recorder or a C++ subscriber, not of rclpy's messages)."""
 
-    def __init__(self, ns: str):
+    def __init__(self, ns: str, every_topic: bool = False):
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -146,6 +149,24 @@ class Probe:
         self.node.create_subscription(Float64MultiArray, f"{ns}/dte", on_dte, be)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag,
                                       QoSProfile(depth=10))
+        self.raw_messages = 0
+        if every_topic:
+            self._subscribe_the_rest(ns, Float64MultiArray)
+
+    def _subscribe_the_rest(self, ns: str, array_type) -> None:
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        from gear_vib_node.layouts import RECORDED_ONLY, published_topics
+        from gear_vib_node.params import Params
+
+        def on_raw(data):
+            self.raw_messages += 1
+
+        for name, spec in published_topics(Params.resolve(), True).items():
+            if spec.kind in ("clock", "diagnostics", *RECORDED_ONLY) or name == "dte":
+                continue
+            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+            self.node.create_subscription(array_type, f"{ns}/{name}", on_raw, qos, raw=True)
 
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -161,13 +182,15 @@ class Probe:
 
 
 def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast",
-                     threads: dict[str, float] | None = None) -> float:
+                     threads: dict[str, float] | None = None, every_topic: bool = False
+                     ) -> float:
     """The node's throughput at factor 0 (simulated s per wall s), from the time column a
     subscriber receives over ``seconds`` of wall time, after 2 s of start-up. ``threads``,
     if given, receives the CPU (s) each of the node's threads took per simulated second
-    over the same window, by OS name."""
+    over the same window, by OS name; ``every_topic``: every topic is subscribed (Probe),
+    so the node serialises and publishes them all."""
     proc = start_node(ns, "realtime.factor=0", *sets)
-    probe = Probe(ns)
+    probe = Probe(ns, every_topic)
     try:
         probe.wait_first()
         probe.spin_for(2.0)  # past start-up
@@ -234,17 +257,20 @@ def main() -> None:
               "1000 rpm, 51.2 kHz, 0.05 s chunks)")
         bare = bare_solver_rtf(10.0)
         share = parallel_share()
-        threads: dict[str, float] = {}
-        fast = node_rtf_factor0(args.fast_s, threads=threads)
         print(f"bare solver real-time factor (median of 3 x 10 s): {bare:.1f}x")
         print(f"two solvers at once, in two threads: each at {100 * share:.0f} % of one "
               f"alone (the ceiling of computing beside publishing on this machine)")
-        print(f"node at factor 0, throughput seen by a subscriber: {fast:.1f}x "
-              f"= {100 * fast / bare:.0f} % of the bare solver")
-        busiest = sorted(threads.items(), key=lambda kv: -kv[1])[:4]
-        print("  CPU per simulated s by thread: " + ", ".join(
-            f"{name} {1e3 * c:.1f} ms ({100 * c * fast:.0f} % of a core)"
-            for name, c in busiest) + f"; the bare solver {1e3 / bare:.1f} ms")
+        for every, who in ((False, "a subscriber to dte"),
+                           (True, "a subscriber to every topic (dte decoded, the rest "
+                                  "as bytes)")):
+            threads: dict[str, float] = {}
+            fast = node_rtf_factor0(args.fast_s, threads=threads, every_topic=every)
+            print(f"node at factor 0, throughput seen by {who}: {fast:.1f}x "
+                  f"= {100 * fast / bare:.0f} % of the bare solver")
+            busiest = sorted(threads.items(), key=lambda kv: -kv[1])[:3]
+            print("  CPU per simulated s by thread: " + ", ".join(
+                f"{name} {1e3 * c:.1f} ms ({100 * c * fast:.0f} % of a core)"
+                for name, c in busiest) + f"; the bare solver {1e3 / bare:.1f} ms")
         paced = node_paced(args.paced_s)
         print(f"node at factor 1 for {args.paced_s:g} s ({paced['chunks']} chunks): "
               f"publish jitter p50 {paced['jitter_p50_ms']:.2f} ms, p99 "
