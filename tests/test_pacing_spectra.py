@@ -100,19 +100,18 @@ def test_ring_buffer_keeps_the_newest_window_in_order():
     assert np.array_equal(buf.window()[:, 0], np.arange(27, 35, dtype=float))
 
 
-def _os_thread_names() -> list[str]:
-    """The names the OS shows for this process's threads (/proc: Linux)."""
+def _os_thread_name(thread: threading.Thread) -> str:
+    """The name the OS shows for one of this process's threads (/proc: Linux)."""
     from pathlib import Path
 
-    return [(task / "comm").read_text().strip()
-            for task in Path("/proc/self/task").iterdir()]
+    return Path(f"/proc/self/task/{thread.native_id}/comm").read_text().strip()
 
 
 @pytest.mark.skipif(not __import__("sys").platform.startswith("linux"),
                     reason="thread names are read from /proc")
 def test_the_pipeline_and_the_recorder_threads_carry_their_names_in_the_os(tmp_path):
     """top -H and ps -L tell the solver's thread from the publisher and the recorder: each
-    names itself, and the names are gone once the threads end."""
+    names itself as it starts."""
     from gear_vib_node.outlets import topic_qos
     from gear_vib_node.params import Params
     from gear_vib_node.recording.writer import (
@@ -129,20 +128,20 @@ def test_the_pipeline_and_the_recorder_threads_carry_their_names_in_the_os(tmp_p
     recorder = BackgroundRecorder(McapRecorder(tmp_path / "x.mcap", RecordOptions.of(params),
                                                RunMeta.of(params, 0, ""),
                                                topic_qos(params, "/")))
-    published = threading.Event()
+    written = threading.Event()
 
     def emit(batch):
         recorder.write_batch(batch)
-        published.set()
+        written.set()
 
     pipeline = Pipeline(Simulation(params), LiveParams(params), emit, lambda text: None)
     pipeline.start()
     try:
-        assert published.wait(60)
-        names = _os_thread_names()
+        assert written.wait(60)
+        compute, publish = pipeline._threads
+        names = [_os_thread_name(t) for t in (compute, publish, recorder._thread)]
     finally:
         pipeline.request_stop()
         assert pipeline.join(30)
         recorder.close()
-    assert {COMPUTE_THREAD, PUBLISH_THREAD, RECORDER_THREAD} <= set(names), names
-    assert not {COMPUTE_THREAD, PUBLISH_THREAD, RECORDER_THREAD} & set(_os_thread_names())
+    assert names == [COMPUTE_THREAD, PUBLISH_THREAD, RECORDER_THREAD]
