@@ -127,9 +127,10 @@ class StreamMessages:
         self._chunks += 1
         spectrum = None
         due = self._spectrum.ready and self._chunks % self._every == 0
-        if due and (want("spectrum") or self.view.takes_spectrum(want)):
+        published = due and want("spectrum")
+        if published or due and self.view.takes_spectrum(want):
             spectrum = (self._spectrum.spectrum(), time_ns(float(chunk.t[-1]), self.start_ns))
-            if want("spectrum"):
+            if published:
                 out.append(Serialized("spectrum", MULTIARRAY_TYPE,
                                       array_bytes(self.topics["spectrum"], spectrum[0]),
                                       spectrum[1]))

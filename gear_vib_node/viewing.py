@@ -115,17 +115,17 @@ class ViewMessages:
     def messages(self, model: np.ndarray, model_columns: dict[str, np.ndarray],
                  t0_ns: int, sensor_rows: np.ndarray | None,
                  spectrum: tuple[np.ndarray, int] | None,
-                 wanted: Callable[[str], bool] | None = None) -> list[Serialized]:
+                 wanted: Callable[[str], bool]) -> list[Serialized]:
         """The additions for one chunk: ``model`` its table (t first), ``model_columns``
         topic -> its columns' indices in the table; ``sensor_rows`` the sensor message's
-        rows (t first) or None; ``spectrum`` (rows, time ns) when one is published.
-        ``wanted(topic)`` leaves out the summary and the waveforms nobody takes (None:
-        nothing is left out); the audio always goes, since its clipping is counted."""
+        rows (t first) or None; ``spectrum`` (rows, time ns) when one is computed.
+        ``wanted(topic)`` leaves out the summary and the waveforms nobody takes; the audio
+        always goes, since its clipping is counted."""
         out = []
-        if self.summary and (wanted is None or wanted("summary")):
+        if self.summary and wanted("summary"):
             out.append(self._summary(model, sensor_rows, t0_ns))
         for w in self.waveforms:
-            if wanted is not None and not wanted(w.topic):
+            if not wanted(w.topic):
                 continue
             msg = self._waveform(w, model, model_columns, t0_ns, sensor_rows, spectrum)
             if msg is not None:
