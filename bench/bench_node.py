@@ -90,11 +90,15 @@ def parallel_share(seconds: float = 4.0) -> float:
     return statistics.median(shares)
 
 
+def stat_cpu_seconds(stat: str) -> float:
+    """utime + stime (s) from the text of a /proc .../stat file (process or thread)."""
+    fields = stat.rsplit(")", 1)[1].split()  # after the name, which may hold spaces
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def cpu_seconds(pid: int) -> float:
     """utime + stime of a process (s)."""
-    with open(f"/proc/{pid}/stat") as fh:
-        fields = fh.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return stat_cpu_seconds(Path(f"/proc/{pid}/stat").read_text())
 
 
 def thread_cpu_seconds(pid: int) -> dict[str, float]:
@@ -104,11 +108,10 @@ def thread_cpu_seconds(pid: int) -> dict[str, float]:
     for task in Path(f"/proc/{pid}/task").iterdir():
         try:
             name = (task / "comm").read_text().strip()
-            fields = (task / "stat").read_text().rsplit(")", 1)[1].split()
+            seconds = stat_cpu_seconds((task / "stat").read_text())
         except OSError:  # the thread ended meanwhile
             continue
-        ticks = int(fields[11]) + int(fields[12])
-        out[name] = out.get(name, 0.0) + ticks / os.sysconf("SC_CLK_TCK")
+        out[name] = out.get(name, 0.0) + seconds
     return out
 
 
