@@ -8,7 +8,10 @@ load from numba's cache), then take turns: one timed window of simulated time at
 the other waiting, in the order A B, B A, A B, ... This machine's speed changes by up to
 2x over seconds; a window is tens of milliseconds, so the two windows of a round see the
 same machine, and the median of the rounds' ratios is the figure (the ratio of the two
-sides' median real-time factors is printed beside it).
+sides' median real-time factors is printed beside it). Both workers are pinned to one CPU
+(``--cpu``): this host's two vCPUs can differ in speed for minutes (a neighbour on the
+physical core), and a worker left on the slow one biased whole runs: the same two trees
+gave 1.37x and 2.62x in two runs, each with tight quartiles.
 
 Printed per case: the medians of the real-time factor, the median ratio (current /
 baseline) with its quartiles, and per simulated second the accepted steps, the
@@ -19,13 +22,14 @@ Cases: the default (present model, friction and fractal on, 1000 rpm, 51.2 kHz),
 off, fractal off, the potential-energy model healthy and with a 1 mm crack, and the
 default with the measurement chain (two sensors) run on every chunk.
 
-Usage: python bench/bench_speed.py [--baseline REV] [--windows 40] [--duration 2.0]
+Usage: python bench/bench_speed.py [--baseline REV] [--windows 40] [--duration 2.0] [--cpu 0]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -83,11 +87,12 @@ for line in sys.stdin:
 class Worker:
     """A warm simulation of one case in its own process, with the package of ``tree``."""
 
-    def __init__(self, tree: Path, case: dict) -> None:
+    def __init__(self, tree: Path, case: dict, cpu: int) -> None:
         env = {"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"}
         self.proc = subprocess.Popen(
             [sys.executable, "-c", WORKER_CODE, json.dumps(case)], cwd=tempfile.gettempdir(),
             env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
+        os.sched_setaffinity(self.proc.pid, {cpu})
 
     def ready(self) -> dict:
         """Wait for the warm-up; returns the sample rate (Hz) and samples per chunk."""
@@ -144,10 +149,10 @@ def describe(rows: list[dict]) -> tuple[float, dict]:
     return statistics.median(rtf(r) for r in rows), per_s
 
 
-def compare(name: str, base: Path, windows: int, duration: float) -> str:
-    """The printed line of one case."""
+def compare(name: str, base: Path, windows: int, duration: float, cpu: int) -> str:
+    """The printed line of one case, both workers on CPU ``cpu``."""
     case = CASES[name]
-    now, then = Worker(ROOT, dict(case)), Worker(base, dict(case))
+    now, then = Worker(ROOT, dict(case), cpu), Worker(base, dict(case), cpu)
     try:
         info = now.ready()
         then.ready()
@@ -173,7 +178,11 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=2.0,
                     help="simulated s per side and case, cut into the windows")
     ap.add_argument("--cases", nargs="*", default=list(CASES), choices=list(CASES))
+    ap.add_argument("--cpu", type=int, default=0, help="the CPU both workers run on")
     args = ap.parse_args()
+    cpus = sorted(os.sched_getaffinity(0))
+    if args.cpu not in cpus:
+        ap.error(f"--cpu {args.cpu}: allowed values are this process's CPUs {cpus}")
     if args.windows < 4 or args.duration <= 0.0:
         ap.error(f"--windows {args.windows} --duration {args.duration}: allowed windows >= 4 "
                  "(the quartiles need four) and duration > 0 s")
@@ -186,12 +195,12 @@ def main() -> None:
     base = worktree(rev, Path(tempfile.gettempdir()) / f"gear_vib_baseline_{rev}")
     print(f"speed: this tree against {rev} ({base}), {args.windows} alternating windows "
           f"of about {args.duration / args.windows:g} simulated s per side and case (whole "
-          "chunks, at least one)")
+          f"chunks, at least one), both sides on CPU {args.cpu}")
     print(f"{'case':18s} {'now':>7s} {'base':>7s} {'ratio':>6s} {'[quartiles]':11s} "
           f"{'of med':>6s}   per simulated s (now / base): steps, step evaluations, output "
           "evaluations; ns per evaluation")
     for name in args.cases:
-        print(compare(name, base, args.windows, args.duration), flush=True)
+        print(compare(name, base, args.windows, args.duration, args.cpu), flush=True)
 
 
 if __name__ == "__main__":
