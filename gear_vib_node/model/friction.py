@@ -82,8 +82,8 @@ def smooth_sign(v, inv_eps):
 # quadrature points a call can hold: two pieces of two points on each line
 MAX_POINTS_PER_LINE = 4
 # rows of the points' scratch array
-PT_LOG, PT_RHO, PT_VS, PT_DL, PT_LINE, PT_SIGN = range(6)
-N_PT_ROWS = 6
+PT_LOG, PT_RHO, PT_VS, PT_DL, PT_WL, PT_LL, PT_SIGN = range(7)
+N_PT_ROWS = 7
 
 
 @kernel(inline=True)  # inside the right-hand side: a call costs ~10 ns
@@ -107,6 +107,9 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, v
     register around them (all are the caller's); among the points' other work the calls
     spilled and reloaded a dozen values each, alone in their loop they keep nothing live.
     The sums run in the same order as in one pass, so the result is the same to the bit.
+    Each point carries its line's load and the load's logarithm (``line_loads`` runs
+    first), so that the sums read their rows in order: a line index stored as a float
+    cost a conversion and two dependent loads per point.
 
     Returns (F_f, T_f1, T_f2, mu_mean): net friction force along the sliding direction (N),
     the friction moments on pinion and gear (N*m) and the length-averaged mu.
@@ -119,6 +122,7 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, v
     rho_star = (om2 * dist_t - vo) / om_sum if om_sum > 0.0 else 0.0
     vr0 = om2 * dist_t
     len_tot = 0.0
+    line_loads(n, bk_log_load(w_mean, nu0), w_mean, by_stiffness, share, log_load, w_load)
     k = 0
     for j in range(n):
         base = rho_a + sig[j]
@@ -143,15 +147,14 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, v
                 pts[PT_RHO, k] = rho1
                 pts[PT_VS, k] = vs
                 pts[PT_DL, k] = _GW[g] * span * inv_cos
-                pts[PT_LINE, k] = j
+                pts[PT_WL, k] = w_load[j]
+                pts[PT_LL, k] = log_load[j]
                 k += 1
     inv_eps = 1.0 / v_eps
     for i in range(k):
         pts[PT_LOG, i] = np.log(pts[PT_LOG, i])
         pts[PT_SIGN, i] = smooth_sign(pts[PT_VS, i], inv_eps)
-    line_loads(n, bk_log_load(w_mean, nu0), w_mean, by_stiffness, share, log_load, w_load)
-    return friction_sums(k, pts, dist_t, len_tot, log_load, w_load, pref * LOG10_E,
-                         mu_min, mu_max)
+    return friction_sums(k, pts, dist_t, len_tot, pref * LOG10_E, mu_min, mu_max)
 
 
 @kernel(inline=True)
@@ -194,17 +197,16 @@ def log_near_one(r):
 
 
 @kernel(inline=True)
-def friction_sums(k, pts, dist_t, len_tot, log_load, w_load, pref_e, mu_min, mu_max):
+def friction_sums(k, pts, dist_t, len_tot, pref_e, mu_min, mu_max):
     """The sums of ``line_friction`` over its ``k`` points, whose speed logarithms and
     signs are in ``pts``: (F_f, T_f1, T_f2, mu_mean), as it returns them."""
     f_tot = 0.0
     t1 = 0.0
     mu_len = 0.0
     for i in range(k):
-        j = int(pts[PT_LINE, i])
-        mu = bk_mu(log_load[j], pts[PT_LOG, i], pref_e, mu_min, mu_max)
+        mu = bk_mu(pts[PT_LL, i], pts[PT_LOG, i], pref_e, mu_min, mu_max)
         dl = pts[PT_DL, i]
-        fd = mu * w_load[j] * pts[PT_SIGN, i] * dl
+        fd = mu * pts[PT_WL, i] * pts[PT_SIGN, i] * dl
         f_tot += fd
         t1 += fd * pts[PT_RHO, i]
         mu_len += mu * dl
