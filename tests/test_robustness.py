@@ -417,6 +417,30 @@ def test_failed_run_leaves_no_npz_and_no_temporary_files(tmp_path):
     assert listing(tmp_path) == []
 
 
+def test_channel_statistics_equal_numpys_reductions():
+    """The run summary's compiled statistics (min, max, sum, sum of squares per channel,
+    folded chunk by chunk) are numpy's reductions of the same chunks, to the bit."""
+    from gear_vib_node.simulation import Simulation
+
+    params = Params.resolve(overrides={"operating.speed_ramp_rpm_per_s": 500.0})
+    sim = Simulation(params)
+    chunks = [sim.run_samples(n) for n in (2560, 1000, 1)]
+    stats = offline.ChannelStats()
+    lo, hi = np.full(len(CHANNELS), np.inf), np.full(len(CHANNELS), -np.inf)
+    total, squares = np.zeros(len(CHANNELS)), np.zeros(len(CHANNELS))
+    for c in chunks:
+        stats.add(c)
+        table = c.table()
+        lo, hi = np.minimum(lo, table.min(axis=0)), np.maximum(hi, table.max(axis=0))
+        total += table.sum(axis=0)
+        squares += (table * table).sum(axis=0)
+    assert stats.n == 3561
+    for mine, numpys in ((stats.lo, lo), (stats.hi, hi), (stats.total, total),
+                         (stats.squares, squares)):
+        assert np.array_equal(mine, numpys)
+    assert stats.hi[0] == chunks[-1].t[-1] and stats.lo[0] == 0.0
+
+
 def test_npz_close_failure_leaves_no_part_or_temporary_files(tmp_path):
     """When the archive cannot be moved into place, close raises and removes the .part file
     and the temporary channel files."""
