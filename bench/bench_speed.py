@@ -20,7 +20,14 @@ sample), with the nanoseconds per evaluation (median window's wall / its evaluat
 
 Cases: the default (present model, friction and fractal on, 1000 rpm, 51.2 kHz), friction
 off, fractal off, the potential-energy model healthy and with a 1 mm crack, and the
-default with the measurement chain (two sensors) run on every chunk.
+default with the measurement chain (two sensors) run on every chunk, and the default
+recorded to MCAP as ``gear-vib simulate --out x.mcap`` and a dataset's members do it (every
+topic serialised, zstd, the channel statistics; into one file in /dev/shm, removed at
+the end). Last, ``gear-vib simulate --out x.mcap`` itself: run_offline of a window's
+chunks (at least 10) from the static equilibrium each time, into /dev/shm, the workers on
+every CPU of this process (run_offline computes the next chunk while it writes the last),
+still taking turns. The last two cases' "ns per evaluation" is their wall per
+evaluation, the recording's work included.
 
 Usage: python bench/bench_speed.py [--baseline REV] [--windows 40] [--duration 2.0] [--cpu 0]
 """
@@ -47,31 +54,65 @@ CASES = {
     "PE + 1 mm crack": {"mesh.stiffness_model": "potential_energy",
                         "fault.crack_depth_mm": 1.0},
     "sensor chain on": {"__chain__": True},
+    "recorded to MCAP": {"__mcap__": True},
+    "simulate --out, 2 CPUs": {"__offline__": True},
 }
+OFFLINE_MIN_CHUNKS = 10  # an offline window's chunks: its pipeline must fill and drain
 
 # a worker: builds the case, warms up, says "ready", then times ``n`` chunks per line read
 WORKER_CODE = r"""
-import json, sys, time
+OFFLINE_MIN_CHUNKS = %d
+import json, os, sys, tempfile, time
 from gear_vib_node.params import Params
 from gear_vib_node.simulation import Simulation
 over = json.loads(sys.argv[1])
 chain_on = over.pop("__chain__", False)
+mcap_on = over.pop("__mcap__", False)
+offline_on = over.pop("__offline__", False)
 params = Params.resolve(overrides=over)
 sim = Simulation(params)
 chain = None
 if chain_on:
     from gear_vib_node.measurement.chain import SensorChain
     chain = SensorChain.of(params)
+outlet = stats = None
+if mcap_on:  # one file in /dev/shm for the worker's life: 12 MB per simulated second
+    from gear_vib_node.offline import ChannelStats
+    from gear_vib_node.outlets import McapOutlet
+    from gear_vib_node.runmeta import RunMeta
+    fd, path = tempfile.mkstemp(prefix="gear_vib_bench_", suffix=".mcap", dir="/dev/shm")
+    os.close(fd)
+    outlet, stats = McapOutlet(path, params), ChannelStats()
+    outlet.open(RunMeta.of(params))
 per = params.samples_per_chunk
 def step():
     c = sim.run_samples(per)
     if chain is not None:
         chain.process(c.first_index, c.states, c.values)
+    if outlet is not None:  # what run_offline does with a chunk for `simulate --out`
+        outlet.write(c)
+        stats.add(c)
 for _ in range(3):  # warm-up: kernels loaded, the first chunks' transient out of the way
     step()
+def offline(n):  # `gear-vib simulate --out x.mcap` of n chunks, from the equilibrium
+    from gear_vib_node.offline import run_offline
+    from gear_vib_node.outlets import McapOutlet
+    fd, path = tempfile.mkstemp(prefix="gear_vib_bench_", suffix=".mcap", dir="/dev/shm")
+    os.close(fd)
+    try:
+        run = run_offline(params, n * per / sim.fs, [McapOutlet(path, params)])
+    finally:
+        os.unlink(path)
+    return {"wall": run.wall_s, "simulated": run.simulated_s, "samples": run.samples,
+            "steps": run.solver["steps"], "nfev": run.solver["rhs_evaluations"]}
+if offline_on:
+    offline(OFFLINE_MIN_CHUNKS)  # warm: the outlet's kernels loaded
 print(json.dumps({"fs": sim.fs, "per": per}), flush=True)
 for line in sys.stdin:
     n = int(line)
+    if offline_on:
+        print(json.dumps(offline(n)), flush=True)
+        continue
     s0 = sim.solver_stats()
     t0 = time.perf_counter()
     for _ in range(n):
@@ -81,18 +122,22 @@ for line in sys.stdin:
     print(json.dumps({"wall": wall, "simulated": n * per / sim.fs, "samples": n * per,
                       "steps": s1["steps"] - s0["steps"],
                       "nfev": s1["rhs_evaluations"] - s0["rhs_evaluations"]}), flush=True)
+if outlet is not None:
+    outlet.close()
+    os.unlink(outlet.path)
 """
 
 
 class Worker:
     """A warm simulation of one case in its own process, with the package of ``tree``."""
 
-    def __init__(self, tree: Path, case: dict, cpu: int) -> None:
+    def __init__(self, tree: Path, case: dict, cpus: set[int]) -> None:
         env = {"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"}
+        code = WORKER_CODE % OFFLINE_MIN_CHUNKS
         self.proc = subprocess.Popen(
-            [sys.executable, "-c", WORKER_CODE, json.dumps(case)], cwd=tempfile.gettempdir(),
+            [sys.executable, "-c", code, json.dumps(case)], cwd=tempfile.gettempdir(),
             env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
-        os.sched_setaffinity(self.proc.pid, {cpu})
+        os.sched_setaffinity(self.proc.pid, cpus)
 
     def ready(self) -> dict:
         """Wait for the warm-up; returns the sample rate (Hz) and samples per chunk."""
@@ -150,13 +195,18 @@ def describe(rows: list[dict]) -> tuple[float, dict]:
 
 
 def compare(name: str, base: Path, windows: int, duration: float, cpu: int) -> str:
-    """The printed line of one case, both workers on CPU ``cpu``."""
+    """The printed line of one case, both workers on CPU ``cpu`` (the offline case: on
+    every CPU of this process)."""
     case = CASES[name]
-    now, then = Worker(ROOT, dict(case), cpu), Worker(base, dict(case), cpu)
+    offline = case.get("__offline__", False)
+    # the offline case overlaps its solver and its outlet on two CPUs: they take turns too
+    cpus = set(os.sched_getaffinity(0)) if offline else {cpu}
+    now, then = Worker(ROOT, dict(case), cpus), Worker(base, dict(case), cpus)
     try:
         info = now.ready()
         then.ready()
-        chunks = max(1, round(duration * info["fs"] / info["per"] / windows))
+        chunks = max(OFFLINE_MIN_CHUNKS if offline else 1,
+                     round(duration * info["fs"] / info["per"] / windows))
         rows_now, rows_then = alternate(now, then, windows, chunks)
     finally:
         now.close()
