@@ -5,16 +5,19 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from gear_vib_node.model.jit import kernel
+from gear_vib_node.osthreads import name_this_thread
 from gear_vib_node.outlets import Outlet
 from gear_vib_node.params import Params
 from gear_vib_node.runmeta import RunMeta
 from gear_vib_node.signals import CHANNELS
 from gear_vib_node.simulation import Chunk, Simulation, SteadyReport
+from gear_vib_node.streaming import COMPUTE_THREAD
 
 
 @dataclass
@@ -142,17 +145,31 @@ def run_offline(params: Params, duration: float, outlets: Sequence[Outlet],
 def _stream(sim: Simulation, n_total: int, per_chunk: int, outlets: Sequence[Outlet],
             stats: ChannelStats, progress: Progress | None) -> int:
     """``n_total`` samples in chunks of ``per_chunk`` into the outlets and ``stats``;
-    returns the samples written."""
+    returns the samples written.
+
+    One chunk is computed while the last one is written: the solver releases the GIL, and
+    an MCAP outlet's serialising and compressing take about as long as the solver, so on
+    two cores the run takes the longer of the two instead of their sum. The chunks are the
+    same, computed one after the other in the same order, so the files are too.
+    """
     t0 = time.perf_counter()
     done = 0
-    while done < n_total:
-        chunk = sim.run_samples(min(per_chunk, n_total - done))
-        for outlet in outlets:
-            outlet.write(chunk)
-        stats.add(chunk)
-        done += len(chunk)
-        if progress is not None:
-            progress("output", done / n_total, time.perf_counter() - t0)
+    pool = ThreadPoolExecutor(max_workers=1, initializer=name_this_thread,
+                              initargs=(COMPUTE_THREAD,))
+    try:
+        pending = pool.submit(sim.run_samples, min(per_chunk, n_total)) if n_total else None
+        while pending is not None:
+            chunk = pending.result()
+            done += len(chunk)
+            pending = (pool.submit(sim.run_samples, min(per_chunk, n_total - done))
+                       if done < n_total else None)
+            for outlet in outlets:
+                outlet.write(chunk)
+            stats.add(chunk)
+            if progress is not None:
+                progress("output", done / n_total, time.perf_counter() - t0)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)  # a chunk in hand: its compute at most
     return done
 
 

@@ -417,6 +417,33 @@ def test_failed_run_leaves_no_npz_and_no_temporary_files(tmp_path):
     assert listing(tmp_path) == []
 
 
+def test_solver_failure_in_the_compute_thread_reaches_the_caller(tmp_path, monkeypatch):
+    """run_offline computes the next chunk in a thread while it writes the last: a solver
+    failure there is raised to the caller, every outlet is aborted, and no thread is left
+    running."""
+    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.solver import SolverError
+
+    calls = {"n": 0}
+    run_samples = Simulation.run_samples
+
+    def failing(self, n):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise SolverError("solver failed at t = 0.1 s (step size underflow)", 0.1, 1)
+        return run_samples(self, n)
+
+    monkeypatch.setattr(Simulation, "run_samples", failing)
+    before = threading.active_count()
+    boom = _Boom()
+    boom.write = lambda chunk: None  # this outlet writes fine: the solver fails
+    with pytest.raises(SolverError, match="step size underflow"):
+        offline.run_offline(Params.resolve(), 0.2, [NpzOutlet(tmp_path / "x.npz"), boom])
+    assert boom.aborted and not boom.closed
+    assert listing(tmp_path) == []
+    assert threading.active_count() == before
+
+
 def test_channel_statistics_equal_numpys_reductions():
     """The run summary's compiled statistics (min, max, sum, sum of squares per channel,
     folded chunk by chunk) are numpy's reductions of the same chunks, to the bit."""
