@@ -145,3 +145,32 @@ def test_the_pipeline_and_the_recorder_threads_carry_their_names_in_the_os(tmp_p
         assert pipeline.join(30)
         recorder.close()
     assert names == [COMPUTE_THREAD, PUBLISH_THREAD, RECORDER_THREAD]
+
+
+def test_ring_spectrum_reads_the_window_in_time_order_and_keeps_a_large_mean_out():
+    """The buffer's spectrum (compiled, read from the ring at its head) is the spectrum of
+    its time-ordered window; a channel whose mean is 1e5 times its fluctuation (as the
+    centre distance's is) keeps its fluctuation's spectrum to 1e-12 of its peak."""
+    import math
+
+    fs, n = 1000.0, 512
+    rng = np.random.default_rng(7)
+    buf = SpectrumBuffer(n, 2, fs)
+    for size in (300, 211, 97):  # the head ends inside the ring, not at 0
+        rows = rng.standard_normal((size, 2)) * 1e-6
+        rows[:, 1] += 0.0886
+        buf.push(rows)
+    assert buf._head != 0
+    rows = buf.spectrum()
+    f, amp = amplitude_spectrum(buf.window(), fs)
+    assert np.array_equal(rows[:, 0], f)
+    assert np.allclose(rows[:, 1:], amp, rtol=1e-12, atol=0.0)
+    window = buf.window()[:, 1]
+    hann = np.hanning(n + 2)[1:-1]
+    exact = np.abs(np.fft.rfft((window - math.fsum(window) / n) * hann)) * 2.0 / hann.sum()
+    exact[0] *= 0.5
+    exact[-1] *= 0.5
+    assert np.max(np.abs(rows[:, 2] - exact)) < 1e-12 * exact.max()
+    shifted = SpectrumBuffer(n, 2, fs)  # the same window pushed whole: head 0
+    shifted.push(buf.window())
+    assert np.allclose(shifted.spectrum(), rows, rtol=1e-12, atol=0.0)
