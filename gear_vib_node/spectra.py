@@ -38,8 +38,8 @@ def spectrum_rows(ring: np.ndarray, head: int, fs: float,
 
     The windowing and the amplitudes are compiled loops around numpy's FFT: through
     numpy (a rolled copy, a mean, a windowed temporary, complex magnitudes, a transposed
-    copy) the default stream's spectrum took 1.8-2.7 ms, a fifth of an MCAP run's work
-    outside the solver, where this takes 0.6 ms.
+    copy) the default stream's 8 x 8192 window took 1.8-2.7 ms, where this takes
+    0.6-0.7 ms.
     """
     n = ring.shape[1]
     w, scale = _window(n)
@@ -62,8 +62,9 @@ def _windowed(ring, head, w, out):
             total += ring[j, i]
         for i in range(head):
             total += ring[j, i]
-        # a second pass refines the mean: a channel whose mean dwarfs its fluctuation (the
-        # centre distance) keeps its spectrum near DC, as numpy's pairwise sum kept it
+        # a second pass takes the first one's rounding out of the mean: a channel whose
+        # mean dwarfs its fluctuation (the centre distance) would leak it into its lowest
+        # bins (numpy's pairwise mean left 1.5e-9 of the peak there, this 3e-16)
         rough = total / n
         rest = 0.0
         for i in range(n):
