@@ -75,14 +75,16 @@ chain = None
 if chain_on:
     from gear_vib_node.measurement.chain import SensorChain
     chain = SensorChain.of(params)
+def shm_file():  # a new file in /dev/shm (RAM: no disk in the timing)
+    fd, path = tempfile.mkstemp(prefix="gear_vib_bench_", suffix=".mcap", dir="/dev/shm")
+    os.close(fd)
+    return path
 outlet = stats = None
-if mcap_on:  # one file in /dev/shm for the worker's life: 12 MB per simulated second
+if mcap_on:  # one file for the worker's life: 12 MB per simulated second
     from gear_vib_node.offline import ChannelStats
     from gear_vib_node.outlets import McapOutlet
     from gear_vib_node.runmeta import RunMeta
-    fd, path = tempfile.mkstemp(prefix="gear_vib_bench_", suffix=".mcap", dir="/dev/shm")
-    os.close(fd)
-    outlet, stats = McapOutlet(path, params), ChannelStats()
+    outlet, stats = McapOutlet(shm_file(), params), ChannelStats()
     outlet.open(RunMeta.of(params))
 per = params.samples_per_chunk
 def step():
@@ -97,8 +99,7 @@ for _ in range(3):  # warm-up: kernels loaded, the first chunks' transient out o
 def offline(n):  # `gear-vib simulate --out x.mcap` of n chunks, from the equilibrium
     from gear_vib_node.offline import run_offline
     from gear_vib_node.outlets import McapOutlet
-    fd, path = tempfile.mkstemp(prefix="gear_vib_bench_", suffix=".mcap", dir="/dev/shm")
-    os.close(fd)
+    path = shm_file()
     try:
         run = run_offline(params, n * per / sim.fs, [McapOutlet(path, params)])
     finally:

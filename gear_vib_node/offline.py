@@ -11,13 +11,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gear_vib_node.model.jit import kernel
-from gear_vib_node.osthreads import name_this_thread
+from gear_vib_node.osthreads import COMPUTE_THREAD, name_this_thread
 from gear_vib_node.outlets import Outlet
 from gear_vib_node.params import Params
 from gear_vib_node.runmeta import RunMeta
 from gear_vib_node.signals import CHANNELS
 from gear_vib_node.simulation import Chunk, Simulation, SteadyReport
-from gear_vib_node.streaming import COMPUTE_THREAD
 
 
 @dataclass

@@ -13,6 +13,11 @@ import sys
 PR_SET_NAME = 15  # prctl option (linux/prctl.h): the calling thread's name
 MAX_NAME_BYTES = 15  # the kernel keeps 16 bytes, the terminating zero included
 
+# the names of the threads that step the model (the node's and an offline run's) and that
+# publish; the recorder's is recording.writer.RECORDER_THREAD
+COMPUTE_THREAD = "gvn-compute"
+PUBLISH_THREAD = "gvn-publish"
+
 _LIBC = ctypes.CDLL(None, use_errno=True) if sys.platform.startswith("linux") else None
 
 

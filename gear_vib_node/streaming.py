@@ -31,7 +31,7 @@ import numpy as np
 from gear_vib_node.layouts import TopicSpec, column_indices, layout_dims, load_topics
 from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.measurement.tacho import Tacho
-from gear_vib_node.osthreads import name_this_thread
+from gear_vib_node.osthreads import COMPUTE_THREAD, PUBLISH_THREAD, name_this_thread
 from gear_vib_node.pacing import Pacer, PacingStats
 from gear_vib_node.params import ParamError, Params
 from gear_vib_node.simulation import Chunk, Simulation
@@ -50,10 +50,6 @@ from gear_vib_node.wire import (
 Emit = Callable[[list[Serialized]], None]
 # whether anyone takes a topic (msgs_doc's relative name) this chunk; None: every topic
 Wanted = Callable[[str], bool] | None
-
-# the threads' names in the OS (osthreads.py: what top -H and /proc show)
-COMPUTE_THREAD = "gvn-compute"
-PUBLISH_THREAD = "gvn-publish"
 
 
 class StreamMessages:
