@@ -12,8 +12,9 @@ from scipy.signal import find_peaks
 
 from gear_vib_node.model.backlash import fractal_waves
 from gear_vib_node.model.equations import geometry_of, mesh_projection, workspace
-from gear_vib_node.model.friction import line_friction
+from gear_vib_node.model.friction import BK_LOAD_CONSTANT, line_friction
 from gear_vib_node.model.geometry import centre_geometry
+from gear_vib_node.model.potential_energy import SIG, W_HI, W_LO
 from gear_vib_node.params import Params
 
 QUIET = {"model.friction": False, "model.fractal": False}
@@ -234,14 +235,75 @@ def test_friction_reverses_across_the_pitch_point():
     rho_pitch = om2 * dist / (om1 + om2)
     sig, lo, hi = np.zeros(1), np.zeros(1), np.array([0.01])
     ws = workspace()
-    args = (0.0, 0.0, 1.0, dist, om1, om2, 0.0, 3e4, 4.0, False, ws.share, ws.ll, ws.wl, 0.014,
-            0.02, 0.005, 0.0, 0.2, ws.pts)
+    args = (0.0, 0.0, 0.0, 1.0, dist, om1, om2, 0.0, 3e4, BK_LOAD_CONSTANT / 4.0, False,
+            ws.share, ws.log_share, 0.014, 0.02, 1.0 / 0.005, 0.0, 0.2, ws.pts)
     sig[0] = rho_pitch - 0.004  # rho1 from rho_pitch - 4 mm, zero helix extent
     before = line_friction(1, sig, lo, hi, *args)
     sig[0] = rho_pitch + 0.004
     after = line_friction(1, sig, lo, hi, *args)
     assert before[0] < 0.0 < after[0]
     assert before[1] < 0.0 < after[1]  # and so does the friction moment on the pinion
+
+
+def _friction_by_points(lines, shares, rho_a, tan_bb, cos_bb, dist, om1, om2, vo, w_mean,
+                        nu0, pref, v_min, v_eps, mu_min, mu_max):
+    """Benedict-Kelley friction summed point by point from its definition (MODEL.md 6):
+    two pieces per line split where V_s = 0, 2-point Gauss-Legendre on each. Returns
+    (F_f, T_f1, T_f2, mu_mean) and how many points had their mu clamped."""
+    gauss = (0.5 - 0.5 / math.sqrt(3.0), 0.5 + 0.5 / math.sqrt(3.0))
+    rho_star = (om2 * dist - vo) / (om1 + om2)
+    f = t1 = mu_len = length = 0.0
+    clamped = 0
+    for (sig, lo, hi), r in zip(lines, shares, strict=True):
+        base = rho_a + sig
+        cut = min(max((rho_star - base) / tan_bb, lo), hi)
+        length += (hi - lo) / cos_bb
+        for a, b in ((lo, cut), (cut, hi)):
+            for g in gauss if b > a else ():
+                rho1 = base + (a + g * (b - a)) * tan_bb
+                vs = om1 * rho1 - om2 * (dist - rho1) + vo
+                vr = om1 * rho1 + om2 * (dist - rho1)
+                w = w_mean * r
+                mu = mu_min
+                if w > 0.0:
+                    mu = pref * math.log10(BK_LOAD_CONSTANT * w / (
+                        nu0 * max(abs(vs), v_min) * max(vr, 1e-3) ** 2))
+                    clamped += not mu_min <= mu <= mu_max
+                    mu = min(max(mu, mu_min), mu_max)
+                dl = 0.5 * (b - a) / cos_bb
+                fd = mu * w * math.tanh(vs / v_eps) * dl
+                f += fd
+                t1 += fd * rho1
+                mu_len += mu * dl
+    return (f, t1, dist * f - t1, mu_len / length), clamped
+
+
+@pytest.mark.parametrize("mu_max, clamped", [(0.2, False), (0.06, True)])
+@pytest.mark.parametrize("shares", [(1.0, 1.0), (0.93, 1.08), (0.0, 1.6)])
+def test_line_friction_equals_the_point_by_point_sum(shares, mu_max, clamped):
+    """Two helical lines, one across the pitch point: the kernel's sums (taken apart from
+    the mesh force, and point by point where a mu is clamped) against the definition."""
+    om1, om2, dist, vo, w_mean, nu0, pref, v_min, v_eps = (
+        104.7, 51.2, 0.0316, 0.03, 3.1e4, 4.0, 0.0145, 0.02, 0.005)
+    tan_bb, cos_bb, rho_a = 0.14, 0.99, 0.011
+    rho_star = (om2 * dist - vo) / (om1 + om2)
+    sig1 = rho_star - rho_a - 0.002
+    lines = [(sig1, 0.0, 0.03), (sig1 - 0.0074, 0.01, 0.03)]  # across, then before it
+    ws = workspace()
+    for j, (sig, lo, hi) in enumerate(lines):
+        ws.lines[SIG, j], ws.lines[W_LO, j], ws.lines[W_HI, j] = sig, lo, hi
+        ws.share[j] = shares[j]
+    by_stiffness = shares != (1.0, 1.0)
+    got = line_friction(
+        2, ws.lines[SIG], ws.lines[W_LO], ws.lines[W_HI], rho_a, tan_bb, 1.0 / tan_bb,
+        1.0 / cos_bb, dist, om1, om2, vo, w_mean, BK_LOAD_CONSTANT / nu0, by_stiffness,
+        ws.share, ws.log_share, pref, v_min, 1.0 / v_eps, 0.0, mu_max, ws.pts)
+    want, n_clamped = _friction_by_points(lines, shares, rho_a, tan_bb, cos_bb, dist, om1,
+                                          om2, vo, w_mean, nu0, pref, v_min, v_eps, 0.0,
+                                          mu_max)
+    assert (n_clamped > 0) == clamped  # both of the kernel's paths are taken
+    scale = (abs(want[0]), abs(want[1]), abs(want[1]), abs(want[3]))
+    assert np.allclose(np.array(got) / scale, np.array(want) / scale, rtol=0, atol=1e-12)
 
 
 def test_chunked_run_equals_single_run():

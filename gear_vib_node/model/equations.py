@@ -32,6 +32,7 @@ from gear_vib_node.model.backlash import (
     fractal_waves,
 )
 from gear_vib_node.model.friction import (
+    BK_LOAD_CONSTANT,
     MAX_POINTS_PER_LINE,
     N_PT_ROWS,
     bk_prefactor,
@@ -67,7 +68,9 @@ N_STATE = 14
 N_DOF = 7
 
 # Slots of the packed scalar vector p, in order. The names say what each holds; the
-# comment of ``pack`` gives the units.
+# comment of ``pack`` gives the units. The INV_ slots hold reciprocals (and LOAD_NU
+# BK_LOAD_CONSTANT / nu0), so that the right-hand side multiplies where it would divide
+# by a parameter: a division is a dozen cycles the next stage of a step waits on.
 P = IntEnum("P", [
     "R1B", "R2B", "RBSUM", "CX0", "CY0", "D0", "ALPHA_T", "INV_AT", "COS_AT", "SIN_AT",
     "COS_B0", "SIN_B0", "COSB", "SINB", "SIGNB", "TAN_BB", "COS_BB", "PBT", "WIDTH", "SQ1O",
@@ -75,7 +78,8 @@ P = IntEnum("P", [
     "CXY1", "CZ1", "CXY2", "CZ2", "KU", "CM", "B0", "RA", "FRACTAL", "FRICTION", "NU0",
     "BKPREF", "VMIN", "VEPS", "MUMIN", "MUMAX", "G", "OMEGA1", "TH1REF", "TREF", "FLUCTW",
     "T2", "MEANK", "PE", "Z2", "ECC", "E1", "PHI1", "E2", "PHI2", "PE_WHOLE", "NOISE_T0",
-    "NOISE_DT",
+    "NOISE_DT", "INV_M1", "INV_M2", "INV_MEQ", "INV_R2B", "INV_TAN_BB", "INV_COS_BB",
+    "LOAD_NU", "INV_VEPS",
 ], start=0)
 N_PARAM = len(P)
 
@@ -107,16 +111,15 @@ class Packed(NamedTuple):
 
 class Workspace(NamedTuple):
     """Scratch arrays of one integrator, one entry per tooth pair in the zone of action:
-    line position, face span, stiffness, entry count, load per length, its log and its
-    share by stiffness; and friction's quadrature points (``pts``, friction.N_PT_ROWS
-    rows). ``lines`` holds the per-pair quantities the stiffness kernels find, one row
-    each (potential_energy.SIG, W_LO, W_HI, KLINE, ENTRY): one array to pass to the
-    called potential-energy kernels, not five. Kernels take its rows where they read
-    them, and no field is a view of it: views would come apart in a pickle."""
+    line position, face span, stiffness, entry count, the pair's share of the mean load
+    per length and that share's logarithm; and friction's quadrature points (``pts``,
+    friction.N_PT_ROWS rows). ``lines`` holds the per-pair quantities the stiffness
+    kernels find, one row each (potential_energy.SIG, W_LO, W_HI, KLINE, ENTRY): one
+    array to pass to the called potential-energy kernels, not five. Kernels take its
+    rows where they read them, and no field is a view of it: views would come apart in a pickle."""
 
     lines: np.ndarray
-    wl: np.ndarray
-    ll: np.ndarray
+    log_share: np.ndarray
     share: np.ndarray
     pts: np.ndarray
 
@@ -215,6 +218,8 @@ def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     p[P.SIGNB] = 1.0 if geo.beta > 0.0 else 0.0
     p[P.TAN_BB], p[P.COS_BB] = math.tan(geo.beta_b), math.cos(geo.beta_b)
     p[P.PBT] = geo.p_bt
+    p[P.INV_TAN_BB] = 1.0 / p[P.TAN_BB] if p[P.TAN_BB] > 0.0 else 0.0
+    p[P.INV_COS_BB] = 1.0 / p[P.COS_BB]
     p[P.WIDTH] = geo.width
     p[P.SQ1O] = math.sqrt(geo.r1o**2 - geo.r1b**2)
     p[P.SQ2O] = math.sqrt(geo.r2o**2 - geo.r2b**2)
@@ -226,6 +231,8 @@ def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     j2 = params["mass.gear_inertia_kgmm2"] * 1e-6
     p[P.M1], p[P.M2], p[P.J1], p[P.J2] = m1, m2, j1, j2
     p[P.GEAR_MASS_EQ] = j2 / geo.r2b**2  # the gear's inertia as a mass on its base circle
+    p[P.INV_M1], p[P.INV_M2], p[P.INV_MEQ] = 1.0 / m1, 1.0 / m2, 1.0 / p[P.GEAR_MASS_EQ]
+    p[P.INV_R2B] = 1.0 / geo.r2b
     k, c = support_constants(params)
     p[P.KXY], p[P.KZ] = k[1], k[2]
     p[P.CXY1], p[P.CZ1] = c[0, 1], c[0, 2]
@@ -247,6 +254,8 @@ def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     p[P.BKPREF] = bk_prefactor(params["surface.ra_um"])
     p[P.VMIN] = params["friction.min_sliding_speed"]
     p[P.VEPS] = params["friction.sign_speed"]
+    p[P.INV_VEPS] = 1.0 / p[P.VEPS]
+    p[P.LOAD_NU] = BK_LOAD_CONSTANT / p[P.NU0]
     p[P.MUMIN], p[P.MUMAX] = params["friction.mu_min"], params["friction.mu_max"]
     p[P.G] = GRAVITY if params["model.gravity"] else 0.0
     p[P.OMEGA1] = 2 * math.pi * params["operating.speed_rpm"] / 60.0
@@ -529,12 +538,13 @@ def rhs(t, y, m, ws, dydt, aux, channels):
     else:
         fm = 0.0
 
-    om2 = om1 * p[P.RATIO] + v2 / r2b
+    om2 = om1 * p[P.RATIO] + v2 * p[P.INV_R2B]
     ff = 0.0
     tf1 = 0.0
     tf2 = 0.0
     mu = 0.0
     if p[P.FRICTION] > 0.5 and fm != 0.0 and ell > 0.0:
+        inv_ell = 1.0 / ell
         # the pairs share the load by their secant stiffness (their tangent one for whole
         # flanks): F_j / F = k_j / sum k_j
         k_secant = k_m - gap / (dL - b) if gap > 0.0 else k_m
@@ -543,29 +553,29 @@ def rhs(t, y, m, ws, dydt, aux, channels):
             stiffness_shares(n, ell, k_secant, p[P.COS_BB], ws)
         ff, tf1, tf2, mu = line_friction(
             n, ws.lines[SIG], ws.lines[W_LO], ws.lines[W_HI], rho_a, p[P.TAN_BB],
-            p[P.COS_BB], dist_t, om1, om2, vO, abs(fm) / ell, p[P.NU0], by_stiffness,
-            ws.share, ws.ll, ws.wl, p[P.BKPREF], p[P.VMIN], p[P.VEPS], p[P.MUMIN], p[P.MUMAX],
-            ws.pts)
+            p[P.INV_TAN_BB], p[P.INV_COS_BB], dist_t, om1, om2, vO, abs(fm) * inv_ell,
+            p[P.LOAD_NU], by_stiffness, ws.share, ws.log_share, p[P.BKPREF], p[P.VMIN],
+            p[P.INV_VEPS], p[P.MUMIN], p[P.MUMAX], ws.pts)
 
     # generalised forces on the pinion (the gear's are opposite, but for u2)
     qx = -fm * gLx - ff * gOx
     qy = -fm * gLy - ff * gOy
     qz = (fm - ff) * sinb
-    q2 = fm * cosb + (tf2 - load_torque(t, m)) / r2b - p[P.J2] * al1 * p[P.RATIO] / r2b
-    m1 = p[P.M1]
-    m2 = p[P.M2]
+    q2 = fm * cosb + ((tf2 - load_torque(t, m)) - p[P.J2] * al1 * p[P.RATIO]) * p[P.INV_R2B]
+    m1 = p[P.INV_M1]
+    m2 = p[P.INV_M2]
     kxy = p[P.KXY]
     kz = p[P.KZ]
     g = p[P.G]
     for i in range(7):
         dydt[i] = y[7 + i]
-    dydt[7] = (qx - kxy * y[0] - p[P.CXY1] * y[7]) / m1
-    dydt[8] = (qy - kxy * y[1] - p[P.CXY1] * y[8]) / m1 - g
-    dydt[9] = (qz - kz * y[2] - p[P.CZ1] * y[9]) / m1
-    dydt[10] = (-qx - kxy * y[3] - p[P.CXY2] * y[10]) / m2
-    dydt[11] = (-qy - kxy * y[4] - p[P.CXY2] * y[11]) / m2 - g
-    dydt[12] = (-qz - kz * y[5] - p[P.CZ2] * y[12]) / m2
-    dydt[13] = q2 / p[P.GEAR_MASS_EQ]
+    dydt[7] = (qx - kxy * y[0] - p[P.CXY1] * y[7]) * m1
+    dydt[8] = (qy - kxy * y[1] - p[P.CXY1] * y[8]) * m1 - g
+    dydt[9] = (qz - kz * y[2] - p[P.CZ1] * y[9]) * m1
+    dydt[10] = (-qx - kxy * y[3] - p[P.CXY2] * y[10]) * m2
+    dydt[11] = (-qy - kxy * y[4] - p[P.CXY2] * y[11]) * m2 - g
+    dydt[12] = (-qz - kz * y[5] - p[P.CZ2] * y[12]) * m2
+    dydt[13] = q2 * p[P.INV_MEQ]
     if not channels:
         return
 
@@ -623,7 +633,7 @@ def stiffness_shares(n, ell, k_m, cos_bb, ws):
     """How the pairs in contact share the load by stiffness, into ``ws.share``: pair j
     carries F k_j / k_m over its own length, uniformly along it (equal deflection), so
     its load per length is W' r_j, with W' = F / ell the contact-line model's and
-    r_j = (k_j / len_j) / (k_m / ell) near 1 (friction.line_loads)."""
+    r_j = (k_j / len_j) / (k_m / ell) near 1 (friction.line_shares)."""
     per_length = ell / k_m if k_m > 0.0 else 0.0
     for j in range(n):
         ws.share[j] = (ws.lines[KLINE, j] * per_length * cos_bb

@@ -41,26 +41,6 @@ def bk_prefactor(ra_um: float) -> float:
 
 
 @kernel(inline=True)
-def bk_log_load(w_load, nu0):
-    """ln(BK_LOAD_CONSTANT W' / nu0): the load term of the logarithm (natural), W' in N/m,
-    nu0 in cP; the same along every contact line of an instant."""
-    return np.log(BK_LOAD_CONSTANT * w_load / nu0)
-
-
-@kernel(inline=True)
-def bk_mu(log_load, log_speeds, pref_e, mu_min, mu_max):
-    """Benedict-Kelley mu, clamped to [mu_min, mu_max], from the load term ``log_load``
-    (``bk_log_load``) and the speed term ``log_speeds`` = ln ``bk_speeds``; ``pref_e`` is
-    the roughness prefactor times LOG10_E (the logarithms here are natural)."""
-    mu = pref_e * (log_load - log_speeds)
-    if mu < mu_min:
-        return mu_min
-    if mu > mu_max:
-        return mu_max
-    return mu
-
-
-@kernel(inline=True)
 def smooth_sign(v, inv_eps):
     """tanh(v / v_eps), given inv_eps = 1 / v_eps (a product, not a division per point);
     exactly +-1 beyond 20 v_eps, where tanh rounds to it anyway.
@@ -82,54 +62,61 @@ def smooth_sign(v, inv_eps):
 # quadrature points a call can hold: two pieces of two points on each line
 MAX_POINTS_PER_LINE = 4
 # rows of the points' scratch array
-PT_LOG, PT_RHO, PT_VS, PT_DL, PT_WL, PT_LL, PT_SIGN = range(7)
+PT_LOG, PT_RHO, PT_VS, PT_DL, PT_SHARE, PT_LOG_SHARE, PT_SIGN = range(7)
 N_PT_ROWS = 7
+# ln r_j of a pair that carries no load: its mu is mu_min, as the logarithm's -inf gives
+UNLOADED_LOG = -1e300
 
 
 @kernel(inline=True)  # inside the right-hand side: a call costs ~10 ns
-def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, vo,
-                  w_mean, nu0, by_stiffness, share, log_load, w_load, pref, v_min, v_eps,
-                  mu_min, mu_max, pts):
+def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, inv_tan_bb, inv_cos, dist_t, om1,
+                  om2, vo, w_mean, load_nu, by_stiffness, share, log_share, pref, v_min,
+                  inv_eps, mu_min, mu_max, pts):
     """Friction on all contact lines (one tooth pair each).
 
     rho1 = rho_a + sigma + w tan(beta_b) is the distance from the pinion's base tangent
     point along the line of action (m), rho2 = dist_t - rho1; om1, om2 the pinion and gear
     speeds (rad/s, each positive in its own sense of rotation); vo the off-line-of-action
-    vibration velocity (m/s).
+    vibration velocity (m/s). ``inv_tan_bb`` is 1 / tan(beta_b) (0 for a spur pair) and
+    ``inv_cos`` 1 / cos(beta_b).
     V_s = om1 rho1 - om2 rho2 + vo; V_r = om1 rho1 + om2 rho2.
     The load per unit length is W' = ``w_mean`` (N/m) on every line, or, ``by_stiffness``,
-    W'_j = w_mean r_j with r_j = ``share[j]`` (``line_loads``); nu0 in cP. ``log_load``
-    and ``w_load`` (per line) and ``pts`` (N_PT_ROWS x MAX_POINTS_PER_LINE per line) are
-    scratch.
+    W'_j = w_mean r_j with r_j = ``share[j]`` (equations.stiffness_shares); ``load_nu``
+    is BK_LOAD_CONSTANT / nu0 (1/cP), ``inv_eps`` 1 / v_eps (s/m). ``log_share`` (per
+    line) and ``pts`` (N_PT_ROWS x MAX_POINTS_PER_LINE per line) are scratch.
+
+    mu at a point is c - e_i: c = pref log10(BK_LOAD_CONSTANT w_mean / nu0), the same on
+    every line, and e_i = pref log10(|V_s| V_r^2 / r_j), which the mesh force does not
+    enter. The sums of e_i and of the points' weights are taken first (``point_sums``),
+    and the force is then a few operations on c, unless a point's mu is clamped: the
+    mesh force's chain of dependent operations, which every evaluation waits on, meets
+    no loop over the points.
 
     In three passes: the points, their logarithms and signs, the sums. The logarithms
     and the signs' exponentials are calls of libm, which save every live floating-point
     register around them (all are the caller's); among the points' other work the calls
     spilled and reloaded a dozen values each, alone in their loop they keep nothing live.
-    The sums run in the same order as in one pass, so the result is the same to the bit.
-    Each point carries its line's load and the load's logarithm (``line_loads`` runs
-    first), so that the sums read their rows in order: a line index stored as a float
-    cost a conversion and two dependent loads per point.
+    Each point carries its line's share and the share's logarithm (``line_shares`` runs
+    first), so that the sums read their rows in order.
 
     Returns (F_f, T_f1, T_f2, mu_mean): net friction force along the sliding direction (N),
     the friction moments on pinion and gear (N*m) and the length-averaged mu.
     """
     om_sum = om1 + om2
     om_diff = om1 - om2
-    inv_cos = 1.0 / cos_bb
     # V_s = om_sum (rho1 - rho_star) is linear in rho1 and vanishes at rho_star;
     # V_r = om_diff rho1 + om2 dist_t
     rho_star = (om2 * dist_t - vo) / om_sum if om_sum > 0.0 else 0.0
     vr0 = om2 * dist_t
     len_tot = 0.0
-    line_loads(n, bk_log_load(w_mean, nu0), w_mean, by_stiffness, share, log_load, w_load)
+    line_shares(n, by_stiffness, share, log_share)
     k = 0
     for j in range(n):
         base = rho_a + sig[j]
         a = w_lo[j]
         b = w_hi[j]
         if tan_bb > 0.0:
-            w_star = (rho_star - base) / tan_bb
+            w_star = (rho_star - base) * inv_tan_bb
             cut = min(max(w_star, a), b)
         else:
             cut = b
@@ -147,14 +134,25 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, cos_bb, dist_t, om1, om2, v
                 pts[PT_RHO, k] = rho1
                 pts[PT_VS, k] = vs
                 pts[PT_DL, k] = _GW[g] * span * inv_cos
-                pts[PT_WL, k] = w_load[j]
-                pts[PT_LL, k] = log_load[j]
+                pts[PT_SHARE, k] = share[j]
+                pts[PT_LOG_SHARE, k] = log_share[j]
                 k += 1
-    inv_eps = 1.0 / v_eps
     for i in range(k):
         pts[PT_LOG, i] = np.log(pts[PT_LOG, i])
         pts[PT_SIGN, i] = smooth_sign(pts[PT_VS, i], inv_eps)
-    return friction_sums(k, pts, dist_t, len_tot, pref * LOG10_E, mu_min, mu_max)
+    pref_e = pref * LOG10_E
+    sa, sea, sar, sear, sedl, e_lo, e_hi = point_sums(k, pts, pref_e)
+    c = pref_e * np.log(w_mean * load_nu)
+    if c - e_hi >= mu_min and c - e_lo <= mu_max:  # no point's mu clamped
+        f_tot = w_mean * (c * sa - sea)
+        t1 = w_mean * (c * sar - sear)
+        mu_len = c * len_tot - sedl
+    else:
+        f_tot, t1, mu_len = clamped_sums(k, pts, c, w_mean, pref_e, mu_min, mu_max)
+    # the moment arm about the gear is rho2 = dist_t - rho1 at every point
+    t2 = dist_t * f_tot - t1
+    mu_mean = mu_len / len_tot if len_tot > 0.0 else 0.0
+    return f_tot, t1, t2, mu_mean
 
 
 @kernel(inline=True)
@@ -170,19 +168,18 @@ def bk_speeds(vs, vr, v_min):
 
 
 @kernel(inline=True)
-def line_loads(n, log_mean, w_mean, by_stiffness, share, log_load, w_load):
-    """Each line's W' (N/m) into ``w_load`` and its ``bk_log_load`` into ``log_load``:
-    the mean's (``w_mean``, ``log_mean``) when the load is shared by length; W' r_j when
-    by stiffness, whose logarithm ln W' + ln r_j takes the series of ``log_near_one``
-    (r_j is near 1), so that an evaluation takes one logarithm of the load either way."""
+def line_shares(n, by_stiffness, share, log_share):
+    """Each line's share r_j of the mean load per length into ``share`` (1 when the load
+    is shared by length) and ln r_j into ``log_share``, by the series of ``log_near_one``
+    (r_j is near 1, so that an evaluation takes one logarithm of the load either way);
+    UNLOADED_LOG for a line that carries nothing."""
     for j in range(n):
         if not by_stiffness:
-            w_load[j] = w_mean
-            log_load[j] = log_mean
+            share[j] = 1.0
+            log_share[j] = 0.0
             continue
         r = share[j]
-        w_load[j] = w_mean * r
-        log_load[j] = log_mean + log_near_one(r) if r > 0.0 else 0.0
+        log_share[j] = log_near_one(r) if r > 0.0 else UNLOADED_LOG
 
 
 @kernel(inline=True)
@@ -197,20 +194,47 @@ def log_near_one(r):
 
 
 @kernel(inline=True)
-def friction_sums(k, pts, dist_t, len_tot, pref_e, mu_min, mu_max):
-    """The sums of ``line_friction`` over its ``k`` points, whose speed logarithms and
-    signs are in ``pts``: (F_f, T_f1, T_f2, mu_mean), as it returns them."""
+def point_sums(k, pts, pref_e):
+    """The sums over the ``k`` points that the mesh force does not enter: with the
+    weight a_i = r_j sign_i dl_i (dl_i the point's length, m) and e_i = pref_e (ln(|V_s|
+    V_r^2) - ln r_j): sum a_i, sum e_i a_i, sum a_i rho1_i, sum e_i a_i rho1_i,
+    sum e_i dl_i, and the least and greatest e_i. Then F_f = W' (c sum a - sum e a), and
+    so on, for mu = c - e_i at every point."""
+    sa = 0.0
+    sea = 0.0
+    sar = 0.0
+    sear = 0.0
+    sedl = 0.0
+    e_lo = np.inf
+    e_hi = -np.inf
+    for i in range(k):
+        e = pref_e * (pts[PT_LOG, i] - pts[PT_LOG_SHARE, i])
+        dl = pts[PT_DL, i]
+        a = pts[PT_SHARE, i] * pts[PT_SIGN, i] * dl
+        ar = a * pts[PT_RHO, i]
+        sa += a
+        sea += e * a
+        sar += ar
+        sear += e * ar
+        sedl += e * dl
+        e_lo = min(e_lo, e)
+        e_hi = max(e_hi, e)
+    return sa, sea, sar, sear, sedl, e_lo, e_hi
+
+
+@kernel(inline=True)
+def clamped_sums(k, pts, c, w_mean, pref_e, mu_min, mu_max):
+    """(F_f, T_f1, sum mu dl) point by point, mu = c - e_i clamped to [mu_min, mu_max]:
+    where some point's is (next to the pitch point, or an unloaded pair)."""
     f_tot = 0.0
     t1 = 0.0
     mu_len = 0.0
     for i in range(k):
-        mu = bk_mu(pts[PT_LL, i], pts[PT_LOG, i], pref_e, mu_min, mu_max)
+        mu = c - pref_e * (pts[PT_LOG, i] - pts[PT_LOG_SHARE, i])
+        mu = min(max(mu, mu_min), mu_max)
         dl = pts[PT_DL, i]
-        fd = mu * pts[PT_WL, i] * pts[PT_SIGN, i] * dl
+        fd = mu * w_mean * pts[PT_SHARE, i] * pts[PT_SIGN, i] * dl
         f_tot += fd
         t1 += fd * pts[PT_RHO, i]
         mu_len += mu * dl
-    # the moment arm about the gear is rho2 = dist_t - rho1 at every point
-    t2 = dist_t * f_tot - t1
-    mu_mean = mu_len / len_tot if len_tot > 0.0 else 0.0
-    return f_tot, t1, t2, mu_mean
+    return f_tot, t1, mu_len
