@@ -231,7 +231,8 @@ def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     j2 = params["mass.gear_inertia_kgmm2"] * 1e-6
     p[P.M1], p[P.M2], p[P.J1], p[P.J2] = m1, m2, j1, j2
     p[P.GEAR_MASS_EQ] = j2 / geo.r2b**2  # the gear's inertia as a mass on its base circle
-    p[P.INV_M1], p[P.INV_M2], p[P.INV_MEQ] = 1.0 / m1, 1.0 / m2, 1.0 / p[P.GEAR_MASS_EQ]
+    # as Python floats: a reciprocal beyond the doubles is inf, without numpy's warning
+    p[P.INV_M1], p[P.INV_M2], p[P.INV_MEQ] = 1.0 / m1, 1.0 / m2, geo.r2b**2 / j2
     p[P.INV_R2B] = 1.0 / geo.r2b
     k, c = support_constants(params)
     p[P.KXY], p[P.KZ] = k[1], k[2]
@@ -254,8 +255,8 @@ def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     p[P.BKPREF] = bk_prefactor(params["surface.ra_um"])
     p[P.VMIN] = params["friction.min_sliding_speed"]
     p[P.VEPS] = params["friction.sign_speed"]
-    p[P.INV_VEPS] = 1.0 / p[P.VEPS]
-    p[P.LOAD_NU] = BK_LOAD_CONSTANT / p[P.NU0]
+    p[P.INV_VEPS] = 1.0 / params["friction.sign_speed"]
+    p[P.LOAD_NU] = BK_LOAD_CONSTANT / params["friction.viscosity_cp"]
     p[P.MUMIN], p[P.MUMAX] = params["friction.mu_min"], params["friction.mu_max"]
     p[P.G] = GRAVITY if params["model.gravity"] else 0.0
     p[P.OMEGA1] = 2 * math.pi * params["operating.speed_rpm"] / 60.0
