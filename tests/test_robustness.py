@@ -528,9 +528,14 @@ def test_risky_values_run_or_are_refused_clearly(overrides):
 @pytest.mark.parametrize("overrides,word", [
     ({"operating.pinion_torque": 1e5}, "operating.pinion_torque"),
     ({"mass.gear_inertia_kgmm2": 1e-8}, "mass.gear_inertia_kgmm2"),
+    ({"mass.pinion_kg": 1e-300}, "mass.pinion_kg"),
+    ({"mass.gear_inertia_kgmm2": 5e-324}, "mass.gear_inertia_kgmm2"),
 ])
 def test_impossible_values_are_refused(overrides, word):
-    """1e5 N*m on a 2.5 mm module pair, and a 1e-8 kg*mm^2 gear (a GHz mode), are refused."""
+    """1e5 N*m on a 2.5 mm module pair, and a 1e-8 kg*mm^2 gear (a GHz mode), are refused;
+    so are masses whose modes overflow double precision (1e-300 kg, and an inertia whose
+    equivalent mass is zero in doubles), which numpy's eigensolver used to refuse with a
+    LinAlgError."""
     with pytest.raises(ParamError, match=word):
         Simulation(Params.resolve(overrides=overrides))
 

@@ -36,16 +36,24 @@ def check_modes(params: Params) -> None:
     """Refuse a parameter set whose fastest mode is above MAX_MODE_HZ, naming the mass
     (or inertia) that moves most in it."""
     mass, stiff = linear_system(params)
-    lam, vec = np.linalg.eig(np.linalg.solve(mass, stiff))
-    top = int(np.argmax(np.abs(lam.real)))
-    f_top = math.sqrt(abs(lam[top].real)) / (2.0 * math.pi)
-    if f_top <= MAX_MODE_HZ:
-        return
-    # the coordinate with the largest kinetic energy share in that mode
-    energy = np.diag(mass) * np.abs(vec[:, top]) ** 2
-    key = _MASS_KEYS[int(np.argmax(energy))]
+    with np.errstate(over="ignore", invalid="ignore"):
+        dynamic = np.linalg.solve(mass, stiff) if np.all(np.diag(mass) > 0.0) else None
+    if dynamic is None or not np.all(np.isfinite(dynamic)):
+        # a mass so small (or zero in double precision) that its modes overflow: the
+        # smallest mass is the one to name
+        f_top, key = math.inf, _MASS_KEYS[int(np.argmin(np.diag(mass)))]
+    else:
+        lam, vec = np.linalg.eig(dynamic)
+        top = int(np.argmax(np.abs(lam.real)))
+        f_top = math.sqrt(abs(lam[top].real)) / (2.0 * math.pi)
+        if f_top <= MAX_MODE_HZ:
+            return
+        # the coordinate with the largest kinetic energy share in that mode
+        energy = np.diag(mass) * np.abs(vec[:, top]) ** 2
+        key = _MASS_KEYS[int(np.argmax(energy))]
     raise ParamError(
-        f"{key}: {params[key]:g} makes the model's fastest mode {f_top / 1e6:.3g} MHz; "
+        f"{key}: {params[key]:g} makes the model's fastest mode "
+        f"{f'{f_top / 1e6:.3g} MHz' if math.isfinite(f_top) else 'overflow double precision'}; "
         f"allowed: masses, inertias and stiffnesses whose fastest mode is at most "
         f"{MAX_MODE_HZ / 1e6:g} MHz (the explicit solver's step shrinks with its period, "
         "and the run would crawl): raise the mass or inertia, or soften the stiffness")
