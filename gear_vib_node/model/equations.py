@@ -75,8 +75,8 @@ P = IntEnum("P", [
     "R1B", "R2B", "RBSUM", "CX0", "CY0", "D0", "ALPHA_T", "INV_AT", "COS_AT", "SIN_AT",
     "COS_B0", "SIN_B0", "COSB", "SINB", "SIGNB", "TAN_BB", "COS_BB", "PBT", "WIDTH", "SQ1O",
     "SQ2O", "Z1", "RATIO", "PRESENT", "M1", "M2", "GEAR_MASS_EQ", "J1", "J2", "KXY", "KZ",
-    "CXY1", "CZ1", "CXY2", "CZ2", "KU", "CM", "B0", "RA", "FRACTAL", "FRICTION", "NU0",
-    "BKPREF", "VMIN", "VEPS", "MUMIN", "MUMAX", "G", "OMEGA1", "TH1REF", "TREF", "FLUCTW",
+    "CXY1", "CZ1", "CXY2", "CZ2", "KU", "CM", "B0", "RA", "FRACTAL", "FRICTION",
+    "BKPREF", "VMIN", "MUMIN", "MUMAX", "G", "OMEGA1", "TH1REF", "TREF", "FLUCTW",
     "T2", "MEANK", "PE", "Z2", "ECC", "E1", "PHI1", "E2", "PHI2", "PE_WHOLE", "NOISE_T0",
     "NOISE_DT", "INV_M1", "INV_M2", "INV_MEQ", "INV_R2B", "INV_TAN_BB", "INV_COS_BB",
     "LOAD_NU", "INV_VEPS",
@@ -116,7 +116,8 @@ class Workspace(NamedTuple):
     friction.N_PT_ROWS rows). ``lines`` holds the per-pair quantities the stiffness
     kernels find, one row each (potential_energy.SIG, W_LO, W_HI, KLINE, ENTRY): one
     array to pass to the called potential-energy kernels, not five. Kernels take its
-    rows where they read them, and no field is a view of it: views would come apart in a pickle."""
+    rows where they read them, and no field is a view of it: views would come apart in a
+    pickle."""
 
     lines: np.ndarray
     log_share: np.ndarray
@@ -251,10 +252,8 @@ def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     p[P.RA] = params["surface.ra_um"] * 1e-6
     p[P.FRACTAL] = 1.0 if params["model.fractal"] and params["surface.ra_um"] > 0 else 0.0
     p[P.FRICTION] = 1.0 if params["model.friction"] else 0.0
-    p[P.NU0] = params["friction.viscosity_cp"]
     p[P.BKPREF] = bk_prefactor(params["surface.ra_um"])
     p[P.VMIN] = params["friction.min_sliding_speed"]
-    p[P.VEPS] = params["friction.sign_speed"]
     p[P.INV_VEPS] = 1.0 / params["friction.sign_speed"]
     p[P.LOAD_NU] = BK_LOAD_CONSTANT / params["friction.viscosity_cp"]
     p[P.MUMIN], p[P.MUMAX] = params["friction.mu_min"], params["friction.mu_max"]

@@ -51,9 +51,9 @@ def check_modes(params: Params) -> None:
         # the coordinate with the largest kinetic energy share in that mode
         energy = np.diag(mass) * np.abs(vec[:, top]) ** 2
         key = _MASS_KEYS[int(np.argmax(energy))]
+    mode = f"{f_top / 1e6:.3g} MHz" if math.isfinite(f_top) else "overflow double precision"
     raise ParamError(
-        f"{key}: {params[key]:g} makes the model's fastest mode "
-        f"{f'{f_top / 1e6:.3g} MHz' if math.isfinite(f_top) else 'overflow double precision'}; "
+        f"{key}: {params[key]:g} makes the model's fastest mode {mode}; "
         f"allowed: masses, inertias and stiffnesses whose fastest mode is at most "
         f"{MAX_MODE_HZ / 1e6:g} MHz (the explicit solver's step shrinks with its period, "
         "and the run would crawl): raise the mass or inertia, or soften the stiffness")

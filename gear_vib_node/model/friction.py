@@ -194,6 +194,14 @@ def log_near_one(r):
 
 
 @kernel(inline=True)
+def point_terms(pts, i, pref_e):
+    """Point i's e_i = pref_e (ln(|V_s| V_r^2) - ln r_j), so that mu = c - e_i, and its
+    weight a_i = r_j sign_i dl_i (m), so that its friction force is mu W' a_i."""
+    e = pref_e * (pts[PT_LOG, i] - pts[PT_LOG_SHARE, i])
+    return e, pts[PT_SHARE, i] * pts[PT_SIGN, i] * pts[PT_DL, i]
+
+
+@kernel(inline=True)
 def point_sums(k, pts, pref_e):
     """The sums over the ``k`` points that the mesh force does not enter: with the
     weight a_i = r_j sign_i dl_i (dl_i the point's length, m) and e_i = pref_e (ln(|V_s|
@@ -208,9 +216,8 @@ def point_sums(k, pts, pref_e):
     e_lo = np.inf
     e_hi = -np.inf
     for i in range(k):
-        e = pref_e * (pts[PT_LOG, i] - pts[PT_LOG_SHARE, i])
+        e, a = point_terms(pts, i, pref_e)
         dl = pts[PT_DL, i]
-        a = pts[PT_SHARE, i] * pts[PT_SIGN, i] * dl
         ar = a * pts[PT_RHO, i]
         sa += a
         sea += e * a
@@ -230,11 +237,10 @@ def clamped_sums(k, pts, c, w_mean, pref_e, mu_min, mu_max):
     t1 = 0.0
     mu_len = 0.0
     for i in range(k):
-        mu = c - pref_e * (pts[PT_LOG, i] - pts[PT_LOG_SHARE, i])
-        mu = min(max(mu, mu_min), mu_max)
-        dl = pts[PT_DL, i]
-        fd = mu * w_mean * pts[PT_SHARE, i] * pts[PT_SIGN, i] * dl
+        e, a = point_terms(pts, i, pref_e)
+        mu = min(max(c - e, mu_min), mu_max)
+        fd = mu * w_mean * a
         f_tot += fd
         t1 += fd * pts[PT_RHO, i]
-        mu_len += mu * dl
+        mu_len += mu * pts[PT_DL, i]
     return f_tot, t1, mu_len
