@@ -203,8 +203,10 @@ def test_topics_and_echo_tools(ros):
                              timeout=60)
         assert out.returncode == 0, out.stderr
         assert "dte_loa[m]" in out.stdout and "rms" in out.stdout
-        # the first block began with the subscription: counted, not shown as a rate
-        blocks = [ln for ln in out.stdout.splitlines() if ln.startswith(node.topic("dte"))]
+        # the first block began with the subscription: counted, not shown as a rate. Windows
+        # that close before the subscription has matched say so, and do not count as it.
+        blocks = [ln for ln in out.stdout.splitlines() if ln.startswith(node.topic("dte"))
+                  and "no messages in the last" not in ln]
         assert "(first block)" in blocks[0] and "msg/s" not in blocks[0]
         assert any("msg/s" in b for b in blocks[1:])
         top = subprocess.run([*cli, "topics", "--wait", "3"], capture_output=True, text=True,
