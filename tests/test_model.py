@@ -306,6 +306,30 @@ def test_line_friction_equals_the_point_by_point_sum(shares, mu_max, clamped):
     assert np.allclose(np.array(got) / scale, np.array(want) / scale, rtol=0, atol=1e-12)
 
 
+@pytest.mark.parametrize("k", [1, 3, 4, 6, 8, 11])
+def test_the_points_logarithms_are_the_logarithms(k):
+    """Both ways of taking friction's logarithms in place, four at a time (libmvec) and one
+    by one, against numpy's within 2 ulp, over the decades friction's arguments span; the
+    entries past k, rounded up to a group of four, are left alone."""
+    import ctypes.util
+
+    import llvmlite.binding as llvm
+
+    from gear_vib_node.model import vector_math as vm
+
+    if "avx2" in llvm.get_host_cpu_features().flatten() and ctypes.util.find_library("mvec"):
+        assert vm.VECTOR_LOG  # the library is there: its absence must not slow us silently
+    rng = np.random.default_rng(k)
+    x = 10.0 ** rng.uniform(-14.0, 8.0, 12)
+    groups = -(-k // 4) * 4
+    for way in [vm._logs_one_by_one] + ([vm._logs_by_four] if vm.VECTOR_LOG else []):
+        row = x.copy()
+        way(row, k)
+        ulp = np.abs(row[:k] - np.log(x[:k])) / np.spacing(np.abs(np.log(x[:k])))
+        assert np.all(ulp <= 2.0), (way.__name__, ulp)
+        assert np.array_equal(row[groups:], x[groups:])
+
+
 def test_chunked_run_equals_single_run():
     over = {"output.chunk_s": 0.01}
     _, whole = run(over, duration=0.5)

@@ -67,8 +67,8 @@ def contact_line_curve(params: Params, phase: np.ndarray) -> np.ndarray:
     scratch = [np.zeros(MAX_LINES) for _ in range(4)]
     out = np.empty(phase.size)
     for i, ph in enumerate(phase):
-        _, ell = contact_lines(ph, geo.path_of_contact(), geo.width, p[P.PBT], p[P.TAN_BB],
-                               p[P.COS_BB], *scratch)
+        _, ell = contact_lines(ph, geo.path_of_contact(), geo.width, p[P.PBT], p[P.INV_PBT],
+                               p[P.TAN_BB], p[P.INV_TAN_BB], p[P.INV_COS_BB], *scratch)
         out[i] = p[P.KU] * ell
     return out
 

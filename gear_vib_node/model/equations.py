@@ -79,7 +79,7 @@ P = IntEnum("P", [
     "BKPREF", "VMIN", "MUMIN", "MUMAX", "G", "OMEGA1", "TH1REF", "TREF", "FLUCTW",
     "T2", "MEANK", "PE", "Z2", "ECC", "E1", "PHI1", "E2", "PHI2", "PE_WHOLE", "NOISE_T0",
     "NOISE_DT", "INV_M1", "INV_M2", "INV_MEQ", "INV_R2B", "INV_TAN_BB", "INV_COS_BB",
-    "LOAD_NU", "INV_VEPS",
+    "LOAD_NU", "INV_VEPS", "INV_PBT",
 ], start=0)
 N_PARAM = len(P)
 
@@ -219,6 +219,7 @@ def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     p[P.SIGNB] = 1.0 if geo.beta > 0.0 else 0.0
     p[P.TAN_BB], p[P.COS_BB] = math.tan(geo.beta_b), math.cos(geo.beta_b)
     p[P.PBT] = geo.p_bt
+    p[P.INV_PBT] = 1.0 / geo.p_bt
     p[P.INV_TAN_BB] = 1.0 / p[P.TAN_BB] if p[P.TAN_BB] > 0.0 else 0.0
     p[P.INV_COS_BB] = 1.0 / p[P.COS_BB]
     p[P.WIDTH] = geo.width
@@ -518,9 +519,9 @@ def rhs(t, y, m, ws, dydt, aux, channels):
                 dL - b if s > 0.0 else -1.0, mt.k, mt.pair, mt.mode, mt.teeth, mt.flanks,
                 mt.grid, ws.lines)
     else:
-        n, ell = contact_lines(phase, z_act, width, p[P.PBT], p[P.TAN_BB], p[P.COS_BB],
-                               ws.lines[SIG], ws.lines[W_LO], ws.lines[W_HI],
-                               ws.lines[ENTRY])
+        n, ell = contact_lines(phase, z_act, width, p[P.PBT], p[P.INV_PBT], p[P.TAN_BB],
+                               p[P.INV_TAN_BB], p[P.INV_COS_BB], ws.lines[SIG],
+                               ws.lines[W_LO], ws.lines[W_HI], ws.lines[ENTRY])
         k_m = p[P.KU] * ell
     if p[P.MEANK] > 0.5:  # the cycle-mean stiffness (static equilibrium, linear checks)
         ell = z_act * width / (p[P.PBT] * p[P.COS_BB])

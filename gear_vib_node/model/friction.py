@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from gear_vib_node.model.jit import kernel
+from gear_vib_node.model.vector_math import log_in_place
 
 # 2-point Gauss-Legendre on [0, 1]: exact for cubics; mu is a logarithm of a linear
 # function of rho1 on each piece, so two points carry it to ~1e-3 of the friction force
@@ -59,7 +60,8 @@ def smooth_sign(v, inv_eps):
     return r if x >= 0.0 else -r
 
 
-# quadrature points a call can hold: two pieces of two points on each line
+# quadrature points a call can hold: two pieces of two points on each line (a multiple of
+# 4: vector_math takes their logarithms four at a time)
 MAX_POINTS_PER_LINE = 4
 # rows of the points' scratch array
 PT_LOG, PT_RHO, PT_VS, PT_DL, PT_SHARE, PT_LOG_SHARE, PT_SIGN = range(7)
@@ -93,9 +95,10 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, inv_tan_bb, inv_cos, dist_t
     no loop over the points.
 
     In three passes: the points, their logarithms and signs, the sums. The logarithms
-    and the signs' exponentials are calls of libm, which save every live floating-point
-    register around them (all are the caller's); among the points' other work the calls
-    spilled and reloaded a dozen values each, alone in their loop they keep nothing live.
+    (four at a time: vector_math.log_in_place) and the signs' exponentials are calls of
+    glibc, which save every live floating-point register around them (all are the
+    caller's); among the points' other work the calls spilled and reloaded a dozen values
+    each, alone in their loop they keep nothing live.
     Each point carries its line's share and the share's logarithm (``line_shares`` runs
     first), so that the sums read their rows in order.
 
@@ -137,8 +140,8 @@ def line_friction(n, sig, w_lo, w_hi, rho_a, tan_bb, inv_tan_bb, inv_cos, dist_t
                 pts[PT_SHARE, k] = share[j]
                 pts[PT_LOG_SHARE, k] = log_share[j]
                 k += 1
+    log_in_place(pts[PT_LOG], k)
     for i in range(k):
-        pts[PT_LOG, i] = np.log(pts[PT_LOG, i])
         pts[PT_SIGN, i] = smooth_sign(pts[PT_VS, i], inv_eps)
     pref_e = pref * LOG10_E
     sa, sea, sar, sear, sedl, e_lo, e_hi = point_sums(k, pts, pref_e)

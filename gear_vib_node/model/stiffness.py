@@ -53,7 +53,8 @@ def unit_stiffness(geo: Geometry, cm: float, cr: float, cb: float) -> float:
 
 
 @kernel(inline=True)  # inside the right-hand side: a call costs ~10 ns
-def contact_lines(phase, z_act, width, p_bt, tan_bb, cos_bb, sig, w_lo, w_hi, entry):
+def contact_lines(phase, z_act, width, p_bt, inv_pbt, tan_bb, inv_tan_bb, inv_cos_bb, sig,
+                  w_lo, w_hi, entry):
     """Contact lines inside the zone of action at mesh phase ``phase`` (cycles, any real).
 
     Line j meets the face w = 0 at transverse position sigma_j (m from the start of active
@@ -61,12 +62,15 @@ def contact_lines(phase, z_act, width, p_bt, tan_bb, cos_bb, sig, w_lo, w_hi, en
     fills ``sig`` (sigma_j, m), ``w_lo``/``w_hi`` (m, the face-width span inside the zone)
     and ``entry`` (the tooth pair's entry count N: its line is at sigma = (phase - N) p_bt,
     so tooth N enters the zone at phase N; model/potential_energy.py says how N names the
-    teeth). Returns (count, total_length_m).
+    teeth). ``inv_pbt``, ``inv_tan_bb`` and ``inv_cos_bb`` are 1/p_bt, 1/tan(beta_b) (0
+    for a spur pair) and 1/cos(beta_b): the face span of a line waits on z_act, which
+    moves with the centres, and a multiplication is a quarter of a division's latency.
+    Returns (count, total_length_m).
     """
     frac = phase - np.floor(phase)
     span = width * tan_bb
     # the first candidate line starts just behind the zone's leading edge
-    behind = np.ceil((span + frac * p_bt) / p_bt)
+    behind = np.ceil((span + frac * p_bt) * inv_pbt)
     sigma0 = frac * p_bt - behind * p_bt
     first = np.floor(phase) + behind  # the entry count of the first candidate line
     n = 0
@@ -74,8 +78,8 @@ def contact_lines(phase, z_act, width, p_bt, tan_bb, cos_bb, sig, w_lo, w_hi, en
     sigma = sigma0
     while sigma < z_act and n < w_lo.size:
         if tan_bb > 0.0:
-            lo = max(0.0, -sigma / tan_bb)
-            hi = min(width, (z_act - sigma) / tan_bb)
+            lo = max(0.0, -sigma * inv_tan_bb)
+            hi = min(width, (z_act - sigma) * inv_tan_bb)
         elif 0.0 <= sigma < z_act:
             lo, hi = 0.0, width
         else:
@@ -85,7 +89,7 @@ def contact_lines(phase, z_act, width, p_bt, tan_bb, cos_bb, sig, w_lo, w_hi, en
             w_lo[n] = lo
             w_hi[n] = hi
             entry[n] = first
-            total += (hi - lo) / cos_bb
+            total += (hi - lo) * inv_cos_bb
             n += 1
         sigma += p_bt
         first -= 1.0
