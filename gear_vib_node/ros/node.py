@@ -197,7 +197,12 @@ class GearVibNode(Node):
                 self._error(failure)
 
     def _emit(self, batch: list[Serialized]) -> None:
-        """Publish serialised messages and hand the same bytes to the recorder."""
+        """Publish serialised messages and hand the same bytes to the recorder.
+
+        What no subscriber has matched is recorded but not handed to DDS: the topics are
+        volatile, so nobody could ever receive it, and rclpy copies every message into
+        the middleware with the GIL held (about 7 us per 100 kB: some 0.1 ms of a
+        recording node's publish thread per 0.05 s chunk at the defaults)."""
         resolved = []
         for m in batch:
             pub = self._pubs.get(m.topic)
@@ -206,7 +211,8 @@ class GearVibNode(Node):
                 if name is not None:
                     resolved.append(Serialized(name, m.type, m.data, m.time_ns))
                 continue
-            pub.publish(m.data)
+            if pub.get_subscription_count() > 0:
+                pub.publish(m.data)
             resolved.append(Serialized(pub.topic_name, m.type, m.data, m.time_ns))
         if self.recording is not None:
             failure = self.recording.write(resolved)
