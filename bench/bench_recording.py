@@ -3,7 +3,9 @@
 Run inside a loopback-only network namespace (``make bench`` does). Prints, in one run:
 - the node's throughput at factor 0 without recording, recording with zstd (the default)
   and uncompressed, as seen by a subscriber, and the loss in percent (the median of the
-  rounds' ratios);
+  rounds' ratios), with the CPU each of the node's threads takes per 0.05 s chunk: what
+  the recording adds to the publish and recorder threads beside the compute thread's
+  chunk is what the second core has to carry;
 - the cost of the viewing topics (viewing.py) while recording: the summary (on by
   default) against view.summary=false, and the optional waveforms and audio on top;
 - the summary's bytes per simulated minute in the file;
@@ -27,10 +29,26 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_node import node_rtf_factor0, require_loopback_only  # noqa: E402
 
+THREADS = ("gvn-compute", "gvn-publish", "gvn-recorder")
 
-def node_rtf(seconds: float, *sets: str) -> float:
-    """Throughput at factor 0 with these --set options (see bench_node)."""
-    return node_rtf_factor0(seconds, *sets, ns=f"/bench_rec{len(sets)}")
+
+def node_rtf(seconds: float, *sets: str, threads: dict[str, float] | None = None) -> float:
+    """Throughput at factor 0 with these --set options (see bench_node); ``threads``, if
+    given, receives each node thread's CPU per simulated second (s), by OS name."""
+    return node_rtf_factor0(seconds, *sets, ns=f"/bench_rec{len(sets)}", threads=threads)
+
+
+def thread_cpu_line(runs: list[dict[str, float]]) -> str:
+    """The median over runs of each of the node's own threads' CPU per chunk (ms)."""
+    from gear_vib_node.params import Params
+
+    chunk_s = Params.resolve()["output.chunk_s"]
+
+    def ms(name: str) -> float:
+        return 1e3 * chunk_s * statistics.median(r.get(name, 0.0) for r in runs)
+
+    return ", ".join(f"{name.removeprefix('gvn-')} {ms(name):.2f}"
+                     for name in THREADS if any(name in r for r in runs))
 
 
 def offline_file(path: Path, seconds: float, *sets: str) -> None:
@@ -163,12 +181,16 @@ def main() -> None:
         try:
             print("gear_vib_node recording benchmark (defaults: zstd level -5, 256 KiB chunks)")
             runs: dict[str, list[float]] = {"plain": [], "zstd": [], "none": []}
+            cpu: dict[str, list[dict[str, float]]] = {k: [] for k in runs}
             for _ in range(args.pairs):  # alternate, so drifts in machine load cancel
-                runs["plain"].append(node_rtf(args.fast_s))
+                cpu["plain"].append({})
+                runs["plain"].append(node_rtf(args.fast_s, threads=cpu["plain"][-1]))
                 for comp in ("zstd", "none"):
+                    cpu[comp].append({})
                     runs[comp].append(node_rtf(args.fast_s, "record.enabled=true",
                                                f"record.path={tmp / comp}",
-                                               f"record.compression={comp}"))
+                                               f"record.compression={comp}",
+                                               threads=cpu[comp][-1]))
             p = statistics.median(runs["plain"])
             for comp in ("zstd", "none"):
                 # each run against the plain one of its round: the machine's drifts cancel
@@ -177,6 +199,9 @@ def main() -> None:
                 print(f"node at factor 0 (median of {args.pairs} alternating rounds): "
                       f"{p:.1f}x without recording, {statistics.median(runs[comp]):.1f}x "
                       f"recording ({comp}): loss {100 * (1 - ratio):.1f} %")
+            print("  CPU per chunk by thread, ms (median of the rounds): " + "; ".join(
+                f"{what}: {thread_cpu_line(cpu[key])}" for key, what in
+                (("plain", "without recording"), ("zstd", "zstd"), ("none", "none"))))
             viewing_cost(tmp, args)
         finally:
             rclpy.shutdown()
