@@ -42,9 +42,18 @@ VELOCITY_SCALE = 2.0 * np.pi * 1000.0  # 1/s
 # [MIN_FACTOR, MAX_FACTOR]; a rejected step shrinks by SAFETY * err^-1/5, at most to
 # MIN_FACTOR; a step whose error is not finite (the trial state left the model's domain)
 # is quartered. A step below MIN_STEP_REL * max(|t|, 1 s) is an underflow.
+# The PI gains are below Gustafsson's 0.7/5 and 0.4/5 (0.14, 0.08): on this problem the
+# step sits near the explicit method's stability limit, and the softer gains reject about
+# half as many steps. In a scan of the gains (bench_accuracy, 0.5 s) they took 1-5 % fewer
+# evaluations than (0.14, 0.08) for an equal or smaller dte_loa error at the default
+# speed, at 500 and 3000 rpm, with the potential-energy stiffness and with friction or
+# fractal off (3000 rpm and fractal off at atol 6.5e-10 and 8e-10 m, against 1e-9 m). Softer
+# still, (0.11, 0.05), took fewer evaluations yet, but raised the cycle-to-cycle noise of a
+# steady run without the fractal waves near the paper's 1e-8 m criterion (settle took 4
+# cycles from a steady state instead of 2-3)
 SAFETY = 0.9
-PI_ALPHA = 0.14
-PI_BETA = 0.08
+PI_ALPHA = 0.12
+PI_BETA = 0.06
 MIN_FACTOR = 0.2
 MAX_FACTOR = 5.0
 NOT_FINITE_FACTOR = 0.25
