@@ -182,15 +182,14 @@ def main() -> None:
             print("gear_vib_node recording benchmark (defaults: zstd level -5, 256 KiB chunks)")
             runs: dict[str, list[float]] = {"plain": [], "zstd": [], "none": []}
             cpu: dict[str, list[dict[str, float]]] = {k: [] for k in runs}
+            sets = {"plain": ()} | {comp: ("record.enabled=true", f"record.path={tmp / comp}",
+                                           f"record.compression={comp}")
+                                    for comp in ("zstd", "none")}
             for _ in range(args.pairs):  # alternate, so drifts in machine load cancel
-                cpu["plain"].append({})
-                runs["plain"].append(node_rtf(args.fast_s, threads=cpu["plain"][-1]))
-                for comp in ("zstd", "none"):
-                    cpu[comp].append({})
-                    runs[comp].append(node_rtf(args.fast_s, "record.enabled=true",
-                                               f"record.path={tmp / comp}",
-                                               f"record.compression={comp}",
-                                               threads=cpu[comp][-1]))
+                for key, options in sets.items():
+                    threads: dict[str, float] = {}
+                    runs[key].append(node_rtf(args.fast_s, *options, threads=threads))
+                    cpu[key].append(threads)
             p = statistics.median(runs["plain"])
             for comp in ("zstd", "none"):
                 # each run against the plain one of its round: the machine's drifts cancel
