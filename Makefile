@@ -74,6 +74,7 @@ reproduce: $(KSTAMP)
 	$(NETNS) 'ip link set lo up && $(BIN)/python -m gear_vib_node.reproduce --out docs/figures \
 		--set mesh.stiffness_model=contact_lines && exec $(BIN)/python -m \
 		gear_vib_node.reproduce --out docs/figures/pe --set mesh.stiffness_model=potential_energy'
+	$(BIN)/python -m gear_vib_node.reproduce --out docs/figures --doc docs/REPRODUCTION.md
 
 # the figures and numbers of docs/FAULTS.md (about 15 s)
 faults: $(KSTAMP)

@@ -163,7 +163,10 @@ def _simulate(path: Path, overrides: dict, duration: float, transient: float) ->
     from gear_vib_node.offline import run_offline
     from gear_vib_node.outlets import NpzOutlet
 
-    run_offline(_params(overrides), duration, [NpzOutlet(path)], transient)
+    # the sweeps' tolerances: at the streaming defaults the Poincare map of a period-1
+    # motion without friction is a cloud of solver noise
+    run_offline(with_sweep_tolerances(_params(overrides)), duration, [NpzOutlet(path)],
+                transient)
 
 
 def finding_fig12_14(out: Path, workers: int | None) -> dict[str, Any]:
@@ -225,6 +228,92 @@ def finding_fig18_22(out: Path, workers: int | None) -> dict[str, Any]:
             "ra_coupled": _regimes(ra)}
 
 
+# ---- the numbers of docs/REPRODUCTION.md --------------------------------------------
+PAGE = "reproduction-numbers"  # the markers of the generated table (docpages.py)
+PE_FOLDER = "pe"  # the potential-energy run's results, inside the contact-line run's --out
+
+
+def _listed(values: list[float], fmt: str = "{:.0f}") -> str:
+    return ", ".join(fmt.format(v) for v in values) if values else "none"
+
+
+def _periods(regimes: dict[str, Any]) -> str:
+    """The motion along a roughness sweep, in words, and its LLE range (1/s)."""
+    periods = sorted({int(p) for p in regimes["period"]})
+    if periods == [1]:
+        motion = "period 1 at every Ra"
+    else:
+        motion = (f"periods {_listed(periods)} (0: aperiodic); first doubling at Ra "
+                  f"{regimes['ra_first_period_doubling']} um, first aperiodic at "
+                  f"{regimes['ra_first_aperiodic']} um")
+    lle = [v for v in regimes["lle_per_s"] if v == v]  # NaN: no estimate at that point
+    return (f"{motion}; LLE {max(lle):.1f} to {min(lle):.1f} 1/s" if lle else motion)
+
+
+def _number_rows(r: dict[str, Any]) -> list[str]:
+    """One model's column of the numbers table, a cell per row of ROW_NAMES."""
+    t3 = r["table3"]
+    m_loa = [np.mean([t3[f"{k:g}@{n:g}"]["m_loa_percent"] for n in (800.0, 1800.0, 2800.0)])
+             for k in (1e6, 6e6, 1.2e7)]
+    f7, f8, f15 = r["fig7"], r["fig8"], r["fig15_17"]
+    sections = [r["fig9_10"][f"fig9_10_{n}rpm_{f}"] for n in (570, 1160)
+                for f in ("friction", "nofriction")]
+    return [
+        " / ".join(f"{m:.0f} %" for m in m_loa),
+        f"{f7['m_loa_percent'][0]:.0f} % to {f7['m_loa_percent'][-1]:.0f} %",
+        _listed(f8["peaks_rpm_friction"]),
+        _listed(f8["peaks_rpm_nofriction"]),
+        f"{_listed(f8['support_modes_hz'])} Hz: {_listed(f8['mode_speeds_rpm'])} rpm",
+        " / ".join(f"{s['period']}, {s['distinct_points']}" for s in sections),
+        _periods(r["fig12_14"]),
+        " / ".join(f"{f15[f'fig15_ra0.2_d{d}']['max_dte_um']:.2f}" for d in (1.1, 1.5, 1.9)),
+        " / ".join(f"{f15[f'fig15_ra0.8_d{d}']['speed_of_max_rpm']:.0f}"
+                   for d in (1.1, 1.5, 1.9)),
+        f"{f15['fig15_ra0.2_d1.1']['max_dte_um']:.1f} to "
+        f"{f15['fig15_ra0.8_d1.1']['max_dte_um']:.1f}",
+        _listed(r["fig18_22"]["peaks_rpm"]),
+        _listed(r["fig18_22"]["subharmonic_speeds_rpm"]),
+        _periods(r["fig18_22"]["ra_coupled"]),
+    ]
+
+
+ROW_NAMES = [
+    "Table 3: m_loa at 1e6 / 6e6 / 1.2e7 N/m (mean over 800, 1800, 2800 rpm)",
+    "Fig. 7: m_loa from 10 to 200 N*m (6e6 N/m, 800 rpm)",
+    "Fig. 8: DTE RMS peaks with friction (rpm)",
+    "Fig. 8: DTE RMS peaks without friction (rpm)",
+    "Fig. 8: support modes and the speeds where the mesh frequency meets them",
+    "Figs. 9-10: period, distinct Poincare points at 570 rpm with / without friction, "
+    "1160 rpm with / without",
+    "Fig. 12: Ra 0 to 1.1 um at 570 rpm, friction only",
+    "Fig. 15: max DTE (um) at Ra 0.2 for D 1.1 / 1.5 / 1.9",
+    "Fig. 15: speed of the max DTE (rpm) at Ra 0.8 for D 1.1 / 1.5 / 1.9",
+    "Fig. 15: max DTE (um) from Ra 0.2 to 0.8 (D 1.1)",
+    "Fig. 18: DTE RMS peaks, Ra 0.4, friction and fractal backlash (rpm)",
+    "Fig. 19: speeds where a sub-harmonic dominates (rpm)",
+    "Fig. 20: Ra 0 to 1.1 um at 570 rpm, friction and fractal backlash",
+]
+
+
+def numbers_table(contact_lines: dict[str, Any], potential_energy: dict[str, Any]) -> str:
+    """The table of docs/REPRODUCTION.md from the two runs' results.json."""
+    lines = ["| finding | contact lines | potential energy |", "|---|---|---|"]
+    for name, a, b in zip(ROW_NAMES, _number_rows(contact_lines),
+                          _number_rows(potential_energy), strict=True):
+        lines.append(f"| {name} | {a} | {b} |")
+    return "\n".join(lines)
+
+
+def write_doc(doc: Path, out: Path) -> None:
+    """Write the numbers table of ``out``/results.json and ``out``/pe/results.json into
+    ``doc`` between its markers."""
+    from gear_vib_node.docpages import write_between
+
+    runs = [json.loads((folder / "results.json").read_text())
+            for folder in (out, out / PE_FOLDER)]
+    write_between(doc, PAGE, numbers_table(*runs))
+
+
 FINDINGS: dict[str, Callable[[Path, int | None], dict[str, Any]]] = {
     "table3": finding_table3,
     "fig7": finding_fig7,
@@ -245,7 +334,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a parameter every finding starts from, e.g. "
                          "mesh.stiffness_model=potential_energy")
+    ap.add_argument("--doc", metavar="REPRODUCTION.md",
+                    help="write the numbers table of --out and --out/pe into this page "
+                         "(no simulation)")
     args = ap.parse_args(argv)
+    if args.doc:
+        write_doc(Path(args.doc), Path(args.out))
+        print(f"numbers of {args.out} and {Path(args.out) / PE_FOLDER} written into "
+              f"{args.doc}", file=sys.stderr)
+        return 0
     from gear_vib_node.params import parse_assignment
 
     BASE.update(dict(parse_assignment(a) for a in args.set))

@@ -70,6 +70,22 @@ def test_reproduction_figures_exist():
         assert (ROOT / "docs" / rel).exists(), f"{rel}: run make reproduce"
 
 
+def test_reproduction_md_numbers_are_the_runs():
+    """docs/REPRODUCTION.md quotes the numbers `make reproduce` wrote to the two runs'
+    results.json."""
+    import json
+
+    from gear_vib_node.docpages import markers
+    from gear_vib_node.reproduce import PAGE, PE_FOLDER, numbers_table
+
+    begin, end = markers(PAGE)
+    doc = (ROOT / "docs" / "REPRODUCTION.md").read_text()
+    figures = ROOT / "docs" / "figures"
+    runs = [json.loads((f / "results.json").read_text()) for f in (figures, figures / PE_FOLDER)]
+    quoted = doc.split(begin, 1)[1].split(end, 1)[0].strip()
+    assert quoted == numbers_table(*runs), "docs/REPRODUCTION.md is stale: run `make reproduce`"
+
+
 def test_condition_topic_carries_every_fault_severity():
     """The condition topic's channels are the schema's live fault keys (every severity
     among them), the speed, the torque and the roughness: a new fault key cannot be left

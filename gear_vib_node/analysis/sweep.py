@@ -36,10 +36,12 @@ import numpy as np
 
 POINTS_PER_CYCLE = 32
 # Poincare sections compare cycles: the solver's cycle-to-cycle noise must sit well below
-# PERIOD_TOL, which the streaming defaults (rtol 1e-5) do not give (measured: a period-1
-# motion scatters by ~3e-4 of its orbit at the defaults, ~4e-5 at these)
-SWEEP_RTOL = 1e-7
-SWEEP_ATOL = 1e-11
+# PERIOD_TOL. The least damped case sets the bar: without friction (fractal off), the
+# period-1 orbit at 570 rpm scatters on its section by 4.2e-3 of its dte rate range at
+# rtol 1e-7, 1.0e-3 at 1e-8 and 2.3e-4 at 1e-9 (1.6e-3, 4.4e-4 and 7e-5 at 1160 rpm),
+# so 1e-7 made solver noise look like period 5 or chaos (with friction: ~4e-5 at 1e-7)
+SWEEP_RTOL = 1e-9
+SWEEP_ATOL = 1e-13
 PERIOD_TOL = 1e-3  # Poincare points closer than this fraction of the orbit's size coincide
 SPECTRUM_BINS = 400
 
