@@ -21,6 +21,7 @@ import numpy as np
 
 from gear_vib_node.analysis.residual import residual
 from gear_vib_node.analysis.sweep import Axis, read_results, run_sweep, with_sweep_tolerances
+from gear_vib_node.errors import UserError
 from gear_vib_node.params import Params
 
 Z1 = 23
@@ -309,9 +310,25 @@ def write_doc(doc: Path, out: Path) -> None:
     ``doc`` between its markers."""
     from gear_vib_node.docpages import write_between
 
-    runs = [json.loads((folder / "results.json").read_text())
-            for folder in (out, out / PE_FOLDER)]
-    write_between(doc, PAGE, numbers_table(*runs))
+    runs = []
+    for folder in (out, out / PE_FOLDER):
+        path = folder / "results.json"
+        try:
+            runs.append(json.loads(path.read_text()))
+        except OSError as exc:
+            raise UserError(f"{path}: {exc.strerror}; run make reproduce first") from exc
+        except ValueError as exc:
+            raise UserError(f"{path}: not JSON ({exc})") from exc
+        missing = [name for name in FINDINGS if name not in runs[-1]]
+        if missing:
+            raise UserError(f"{path}: no results of {', '.join(missing)}; run every finding "
+                            "(no --only)")
+    try:
+        write_between(doc, PAGE, numbers_table(*runs))
+    except OSError as exc:
+        raise UserError(f"{doc}: {exc.strerror}") from exc
+    except ValueError as exc:  # the page has no markers
+        raise UserError(str(exc)) from exc
 
 
 FINDINGS: dict[str, Callable[[Path, int | None], dict[str, Any]]] = {
@@ -338,15 +355,25 @@ def main(argv: list[str] | None = None) -> int:
                     help="write the numbers table of --out and --out/pe into this page "
                          "(no simulation)")
     args = ap.parse_args(argv)
-    if args.doc:
-        write_doc(Path(args.doc), Path(args.out))
-        print(f"numbers of {args.out} and {Path(args.out) / PE_FOLDER} written into "
-              f"{args.doc}", file=sys.stderr)
-        return 0
+    try:
+        if args.doc:
+            write_doc(Path(args.doc), Path(args.out))
+            print(f"numbers of {args.out} and {Path(args.out) / PE_FOLDER} written into "
+                  f"{args.doc}", file=sys.stderr)
+            return 0
+        return _run(args)
+    except UserError as exc:
+        print(f"reproduce: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Every finding asked for, into --out, with results.json beside the figures."""
     from gear_vib_node.params import parse_assignment
 
-    BASE.update(dict(parse_assignment(a) for a in args.set))
-    _params()  # a bad --set fails here, before any work
+    overrides = dict(parse_assignment(a) for a in args.set)
+    _params(overrides)  # a bad --set fails here, before any work
+    BASE.update(overrides)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     results_path = out / "results.json"

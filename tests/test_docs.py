@@ -119,3 +119,43 @@ def test_faults_md_table_is_the_studys():
                  "crack_trend"):
         assert f"figures/faults/{name}.png" in doc
         assert (ROOT / "docs" / "figures" / "faults" / f"{name}.png").is_file()
+
+
+def test_reproduce_doc_writes_the_table_and_refuses_bad_input(tmp_path, capsys):
+    """`reproduce --doc` fills a page's markers from --out and --out/pe, and answers a
+    missing or partial results.json, or a page without markers, with one line (exit 2),
+    leaving the page as it was."""
+    import json
+
+    from gear_vib_node.docpages import markers
+    from gear_vib_node.reproduce import PAGE, PE_FOLDER, main, numbers_table
+
+    figures = ROOT / "docs" / "figures"
+    runs = [json.loads((f / "results.json").read_text()) for f in (figures, figures / PE_FOLDER)]
+    out = tmp_path / "figs"
+    (out / PE_FOLDER).mkdir(parents=True)
+    (out / "results.json").write_text(json.dumps(runs[0]))
+    page = tmp_path / "page.md"
+    begin, end = markers(PAGE)
+    page.write_text(f"intro\n{begin}\nold\n{end}\noutro\n")
+
+    def refused(args: list[str], says: str) -> None:
+        before = page.read_text()
+        assert main(args) == 2
+        err = capsys.readouterr().err
+        assert says in err and err.count("\n") == 1 and "Traceback" not in err
+        assert page.read_text() == before
+
+    refused(["--out", str(out), "--doc", str(page)], "pe/results.json")
+    (out / PE_FOLDER / "results.json").write_text(json.dumps({"table3": runs[1]["table3"]}))
+    refused(["--out", str(out), "--doc", str(page)], "no results of fig7")
+    (out / PE_FOLDER / "results.json").write_text("{")
+    refused(["--out", str(out), "--doc", str(page)], "not JSON")
+    (out / PE_FOLDER / "results.json").write_text(json.dumps(runs[1]))
+    bare = tmp_path / "bare.md"
+    bare.write_text("no markers")
+    refused(["--out", str(out), "--doc", str(bare)], "no <!-- reproduction-numbers:begin")
+    refused(["--set", "no.such_key=1"], "unknown parameter")
+
+    assert main(["--out", str(out), "--doc", str(page)]) == 0
+    assert page.read_text() == f"intro\n{begin}\n{numbers_table(*runs)}\n{end}\noutro\n"
