@@ -1,16 +1,16 @@
 """Recording benchmark: the cost of recording to the node, file size, loader speed.
 
 Run inside a loopback-only network namespace (``make bench`` does). Prints, in one run:
-- the node's throughput at factor 0 without recording, recording with zstd (the default)
-  and uncompressed, as seen by a subscriber, and the loss in percent (the median of the
-  rounds' ratios), with the CPU each of the node's threads takes per 0.05 s chunk: what
-  the recording adds to the publish and recorder threads beside the compute thread's
-  chunk is what the second core has to carry;
+- the node's throughput at factor 0 without recording, recording with zstd where it pays
+  (the default), zstd on every chunk and uncompressed, as seen by a subscriber, and the
+  loss in percent (the median of the rounds' ratios), with the CPU each of the node's
+  threads takes per 0.05 s chunk: what the recording adds to the publish and recorder
+  threads beside the compute thread's chunk is what the second core has to carry;
 - the cost of the viewing topics (viewing.py) while recording: the summary (on by
   default) against view.summary=false, and the optional waveforms and audio on top;
 - the summary's bytes per simulated minute in the file;
-- the recorder's CPU per chunk, per compression, beside the chunk's compute;
-- bytes per simulated minute at the defaults (offline recording of --seconds s, scaled);
+- the recorder's CPU per chunk, per compression, beside the chunk's compute (alternating);
+- bytes per simulated minute per compression (offline recording of --seconds s, scaled);
 - the loader's speed in MB/s of file (median of 3 loads), and per compression.
 
 Usage: python bench/bench_recording.py [--fast-s 15] [--seconds 10]
@@ -30,6 +30,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_node import node_rtf_factor0, require_loopback_only  # noqa: E402
 
 THREADS = ("gvn-compute", "gvn-publish", "gvn-recorder")
+# the recordings compared with the node not recording: name -> (record.compression,
+# record.compress_min_saving); the first is the default
+RECORDINGS = {"zstd": ("zstd", 0.1), "zstd everywhere": ("zstd", 0.0), "none": ("none", 0.1)}
 
 
 def node_rtf(seconds: float, *sets: str, threads: dict[str, float] | None = None) -> float:
@@ -133,19 +136,20 @@ def writer_cpu(tmp: Path, chunks: int = 40, repeats: int = 5) -> str:
     p, made, compute = default_chunks(chunks)
     messages = StreamMessages(p, 0)
     batches = [messages.chunk(c) for c in made]
-    out = []
-    for comp in ("zstd", "lz4", "none"):
-        costs = []
-        for i in range(repeats):
-            rec = McapRecorder(tmp / f"cpu_{comp}_{i}.mcap", RecordOptions(compression=comp),
+    kinds = {**RECORDINGS, "lz4": ("lz4", 0.1)}
+    costs: dict[str, list[float]] = {k: [] for k in kinds}
+    for i in range(repeats):  # alternating
+        for key, (comp, saving) in kinds.items():
+            path = tmp / f"cpu_{i}.mcap"
+            rec = McapRecorder(path, RecordOptions(compression=comp, min_saving=saving),
                                RunMeta.of(p), {})
             t0 = time.process_time()
             for b in batches:
                 rec.write_batch(b)
             rec.close()
-            costs.append((time.process_time() - t0) / chunks)
-            (tmp / f"cpu_{comp}_{i}.mcap").unlink()
-        out.append(f"{comp} {1e3 * statistics.median(costs):.2f} ms")
+            costs[key].append((time.process_time() - t0) / chunks)
+            path.unlink()
+    out = [f"{key} {1e3 * statistics.median(c):.2f} ms" for key, c in costs.items()]
     return (f"recorder CPU per chunk (median of {repeats}): {', '.join(out)}; the chunk's "
             f"compute {1e3 * compute:.2f} ms")
 
@@ -180,27 +184,27 @@ def main() -> None:
         tmp = Path(tmp)
         try:
             print("gear_vib_node recording benchmark (defaults: zstd level -5, 256 KiB chunks)")
-            runs: dict[str, list[float]] = {"plain": [], "zstd": [], "none": []}
-            cpu: dict[str, list[dict[str, float]]] = {k: [] for k in runs}
-            sets = {"plain": ()} | {comp: ("record.enabled=true", f"record.path={tmp / comp}",
-                                           f"record.compression={comp}")
-                                    for comp in ("zstd", "none")}
+            sets = {"plain": ()} | {key: ("record.enabled=true", f"record.path={tmp / key}",
+                                          f"record.compression={comp}",
+                                          f"record.compress_min_saving={saving}")
+                                    for key, (comp, saving) in RECORDINGS.items()}
+            runs: dict[str, list[float]] = {k: [] for k in sets}
+            cpu: dict[str, list[dict[str, float]]] = {k: [] for k in sets}
             for _ in range(args.pairs):  # alternate, so drifts in machine load cancel
                 for key, options in sets.items():
                     threads: dict[str, float] = {}
                     runs[key].append(node_rtf(args.fast_s, *options, threads=threads))
                     cpu[key].append(threads)
             p = statistics.median(runs["plain"])
-            for comp in ("zstd", "none"):
+            for key in RECORDINGS:
                 # each run against the plain one of its round: the machine's drifts cancel
-                ratio = statistics.median(r / q for r, q in zip(runs[comp], runs["plain"],
+                ratio = statistics.median(r / q for r, q in zip(runs[key], runs["plain"],
                                                                  strict=True))
                 print(f"node at factor 0 (median of {args.pairs} alternating rounds): "
-                      f"{p:.1f}x without recording, {statistics.median(runs[comp]):.1f}x "
-                      f"recording ({comp}): loss {100 * (1 - ratio):.1f} %")
+                      f"{p:.1f}x without recording, {statistics.median(runs[key]):.1f}x "
+                      f"recording ({key}): loss {100 * (1 - ratio):.1f} %")
             print("  CPU per chunk by thread, ms (median of the rounds): " + "; ".join(
-                f"{what}: {thread_cpu_line(cpu[key])}" for key, what in
-                (("plain", "without recording"), ("zstd", "zstd"), ("none", "none"))))
+                f"{key}: {thread_cpu_line(cpu[key])}" for key in sets))
             viewing_cost(tmp, args)
         finally:
             rclpy.shutdown()
@@ -208,12 +212,14 @@ def main() -> None:
               "per simulated minute of payload (before compression)")
         print(summary_cpu_share())
         print(writer_cpu(tmp))
-        for comp in ("zstd", "lz4", "none"):
-            f = tmp / f"{comp}.mcap"
-            offline_file(f, args.seconds, f"record.compression={comp}")
+        for key, (comp, saving) in {**RECORDINGS, "lz4": ("lz4", 0.1)}.items():
+            f = tmp / "size.mcap"
+            offline_file(f, args.seconds, f"record.compression={comp}",
+                         f"record.compress_min_saving={saving}")
             per_min = f.stat().st_size / args.seconds * 60
-            print(f"{comp:5s}: {per_min / 1e6:7.1f} MB per simulated minute; loader "
+            print(f"{key:15s}: {per_min / 1e6:7.1f} MB per simulated minute; loader "
                   f"{loader_mb_s(f):6.0f} MB/s of file")
+            f.unlink()
 
 
 if __name__ == "__main__":

@@ -631,6 +631,12 @@ SCHEMA: dict[str, Param] = {
            "zstd level. Simulated doubles compress little (1.3x against none at -5 with "
            "the default topics), and the fastest level costs the node least CPU.",
            lo=-7, hi=22),
+        _p("record.compress_min_saving", "float", 0.1, "-",
+           "Compress where it pays: a topic whose messages the compression shrinks by less "
+           "than this fraction of their bytes is recorded in uncompressed chunks (a trial "
+           "on one message in 64 decides). Compressing costs about 1.2 ms of CPU per MB; "
+           "the DTE, accelerations and spectrum save 7 % of theirs. 0 compresses every "
+           "chunk.", lo=0.0, hi=1.0),
         _p("record.chunk_size", "int", 256 * 1024, "bytes",
            "Uncompressed MCAP chunk size; a hard kill loses at most the chunk in progress. "
            "Chunks that fit the CPU cache make recording cheap: 256 KiB costs the node at "

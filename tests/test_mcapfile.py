@@ -7,6 +7,7 @@ import io
 import os
 import struct
 
+import numpy as np
 import pytest
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
@@ -167,3 +168,67 @@ def test_an_unknown_compression_is_refused(tmp_path):
     with open(tmp_path / "x.mcap", "wb", buffering=0) as fh, \
             pytest.raises(ValueError, match="compression 'gzip'; allowed: zstd, lz4, none"):
         McapFileWriter(fh, 1024, "gzip")
+
+
+def test_compression_goes_where_it_pays(tmp_path):
+    """With min_saving, a channel of random bytes goes into uncompressed chunks and a
+    compressible one into zstd chunks; a channel whose content turns compressible is
+    judged afresh at its next trial; every message reads back, CRCs and order intact.
+    With min_saving 0 every chunk is compressed."""
+    path = tmp_path / "x.mcap"
+    rng = np.random.default_rng(1)
+    n = 3 * mcapfile.TRIAL_EVERY
+    sent = []
+    with open(path, "wb", buffering=0) as fh:
+        w = McapFileWriter(fh, 16 * 1024, "zstd", min_saving=0.1)
+        w.start()
+        sid = w.register_schema("pkg/msg/T", "ros2msg", b"float64 x")
+        noise, plain, turns = (w.register_channel(t, "cdr", sid) for t in ("/n", "/p", "/t"))
+        for i in range(n):
+            t = 1000 * i
+            turned = i >= mcapfile.TRIAL_EVERY  # /t: random, then zeros
+            for cid, data in ((noise, rng.bytes(4000)), (plain, bytes(4000)),
+                              (turns, bytes(4000) if turned else rng.bytes(4000))):
+                w.add_message(cid, t, data, t, sequence=i)
+                sent.append((cid, t, data))
+        w.finish()
+    with open(path, "rb") as fh:
+        reader = make_reader(fh, validate_crcs=True)
+        got = [(ch.id, m.log_time, bytes(m.data))
+               for _, ch, m in reader.iter_messages(log_time_order=False)]
+        chunks = reader.get_summary().chunk_indexes
+    assert sorted(got, key=lambda r: r[1]) == sorted(sent, key=lambda r: r[1])
+    for cid in (noise, plain, turns):  # each channel's messages in order in the file
+        times = [t for c, t, _ in got if c == cid]
+        assert times == sorted(times) and len(times) == n
+    kinds: dict[tuple[int, str], int] = {}
+    for ci in chunks:
+        for cid in ci.message_index_offsets:
+            kinds[cid, ci.compression] = kinds.get((cid, ci.compression), 0) + 1
+    assert (noise, "zstd") not in kinds and kinds[noise, ""] > 0
+    assert (plain, "") not in kinds and kinds[plain, "zstd"] > 0
+    assert kinds[turns, ""] > 0 and kinds[turns, "zstd"] > 0
+    # /t is judged compressible at its second trial: exactly its first TRIAL_EVERY
+    # messages are in uncompressed chunks
+    whole = path.read_bytes()
+    raw_times = [t for ci in chunks if ci.compression == ""
+                 for c, t in chunk_messages(whole, ci).values() if c == turns]
+    assert sorted(raw_times) == [1000 * i for i in range(mcapfile.TRIAL_EVERY)]
+
+    path0 = tmp_path / "all.mcap"
+    with open(path0, "wb", buffering=0) as fh:
+        w = McapFileWriter(fh, 16 * 1024, "zstd", min_saving=0.0)
+        w.start()
+        sid = w.register_schema("pkg/msg/T", "ros2msg", b"float64 x")
+        cid = w.register_channel("/n", "cdr", sid)
+        for i in range(40):
+            w.add_message(cid, i, rng.bytes(4000), i)
+        w.finish()
+    with open(path0, "rb") as fh:
+        assert {ci.compression for ci in make_reader(fh).get_summary().chunk_indexes} == {
+            "zstd"}
+
+
+def test_a_saving_outside_0_to_1_is_refused(tmp_path):
+    with open(tmp_path / "x.mcap", "wb") as fh, pytest.raises(ValueError, match="min_saving"):
+        McapFileWriter(fh, 1024, "zstd", min_saving=1.5)

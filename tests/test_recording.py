@@ -110,7 +110,21 @@ def test_recording_follows_rosbag2_conventions(offline):
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
         assert "gear_vib_node" in meta
         assert meta["gear_vib_node"]["model_kind"] == "present"
-        assert {i.compression for i in summary.chunk_indexes} == {"zstd"}
+        # compressed where it pays (record.compress_min_saving): the tachometer's levels
+        # and the forces shrink, the DTE and the accelerations by 7 % only
+        kinds: dict[str, set[str]] = {}
+        for ci in summary.chunk_indexes:
+            for cid in ci.message_index_offsets:
+                kinds.setdefault(summary.channels[cid].topic, set()).add(ci.compression)
+        assert kinds["/tacho"] == kinds["/mesh_force"] == kinds["/rotation"] == {"zstd"}
+        assert kinds["/dte"] == kinds["/acceleration"] == {""}
+        # read in file order (as replay does), time never steps back a chunk (0.05 s):
+        # a batch's chunks of one kind do not span those of the next batch
+        latest, back = 0, 0
+        for _, _, m in reader.iter_messages(log_time_order=False):
+            latest = max(latest, m.log_time)
+            back = max(back, latest - m.log_time)
+        assert back < 0.05e9
     rec = load(offline)
     assert rec.params is not None and rec.params["operating.speed_rpm"] == 1000.0
 
@@ -137,6 +151,10 @@ def test_mcap_and_npz_give_identical_arrays(tmp_path):
 def test_other_compressions(tmp_path, compression):
     path = tmp_path / "c.mcap"
     simulate(path, f"record.compression={compression}", duration=0.1)
+    # where it pays (the DTE, say, is not worth compressing), or everywhere at 0
+    assert set(info(path).compression) == {"", compression} - {"none"}
+    simulate(path, f"record.compression={compression}", "record.compress_min_saving=0",
+             duration=0.1)
     assert set(info(path).compression) == {"" if compression == "none" else compression}
     assert load(path).topics["/dte"]["t"].size == int(0.1 * FS)
 

@@ -12,6 +12,14 @@ a list of pieces (record headers and the messages' own bytes objects):
 - compressed (zstd at the chosen level, or lz4), the pieces are joined once for the
   compressor.
 
+Compression goes where it pays (``min_saving``): simulated doubles compress unevenly (at
+zstd -5 the tachometer's levels by 7x, the mesh forces by 1.5x, the DTE, accelerations
+and spectrum by 1.07-1.08x), and compressing costs about 1.2 ms of CPU per MB whatever
+it saves. A trial compression of one message in TRIAL_EVERY of each channel tells
+whether the channel saves at least ``min_saving`` of its bytes; the messages of those
+that do not go into uncompressed chunks (a chunk holds one kind or the other, and the
+recorder adds a batch's compressed kind first so that chunks stay in time order).
+
 The file is the one mcap's Writer makes, but for where schemas and channels sit: here in
 the data section, each before the first chunk that uses it (the specification allows
 either). Everything else is written with mcap's own record classes: the header, metadata,
@@ -55,6 +63,10 @@ _MESSAGE_FIXED = _MESSAGE.size - 9  # the fields after opcode and length
 # and CRC, then the compression name and the records' length around it
 _CHUNK_HEAD = struct.Struct("<BQQQQI")
 _IOV_MAX = 1024  # pieces per writev (Linux's limit)
+# messages of a channel between two trial compressions of one of them: the trials cost
+# 1/64 of compressing the channel, and a channel whose content changes (a fault, a
+# speed change) is judged afresh within 64 messages (3.2 s of samples at the defaults)
+TRIAL_EVERY = 64
 
 
 def _write_all(fd: int, pieces: list) -> int:
@@ -80,10 +92,12 @@ class McapFileWriter:
     descriptor). The subset of mcap.writer.Writer's interface the recorder uses."""
 
     def __init__(self, fh: IO[bytes], chunk_size: int, compression: str = "zstd",
-                 zstd_level: int = -5):
+                 zstd_level: int = -5, min_saving: float = 0.0):
         if compression not in MCAP_COMPRESSION:
             raise ValueError(f"compression {compression!r}; allowed: "
                              f"{', '.join(MCAP_COMPRESSION)}")
+        if not 0.0 <= min_saving <= 1.0:
+            raise ValueError(f"min_saving {min_saving!r}; allowed: 0 to 1")
         fh.flush()
         self._fd = fh.fileno()
         self._offset = fh.tell()
@@ -95,7 +109,25 @@ class McapFileWriter:
         self._chunk_indexes: list[ChunkIndex] = []
         self._metadata_indexes: list[MetadataIndex] = []
         self._counts: defaultdict[int, int] = defaultdict(int)  # messages per channel
+        self.min_saving = min_saving
+        self._trials: dict[int, tuple[int, bool]] = {}  # channel -> (judged, compressed)
+        self._packing = self._compress is not None  # the kind of the chunk in progress
         self._reset_chunk()
+
+    def packs(self, channel_id: int, data: bytes) -> bool:
+        """Whether this message of the channel goes into a compressed chunk: with a
+        compressor, when the channel's latest trial (this message, every TRIAL_EVERY-th
+        of the channel) saved at least ``min_saving`` of its bytes. Call it once per
+        message, in order."""
+        if self._compress is None:
+            return False
+        if self.min_saving <= 0.0:
+            return True
+        seen, packed = self._trials.get(channel_id, (0, True))
+        if seen % TRIAL_EVERY == 0:
+            packed = len(self._compress(data)) <= (1.0 - self.min_saving) * len(data)
+        self._trials[channel_id] = (seen + 1, packed)
+        return packed
 
     # ---- the chunk in progress ---------------------------------------------------------
     def _reset_chunk(self) -> None:
@@ -106,8 +138,16 @@ class McapFileWriter:
         self._chunk_end = 0
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
-                    sequence: int = 0) -> None:
-        """Add one message to the chunk in progress; write the chunk once it is full."""
+                    sequence: int = 0, packed: bool | None = None) -> None:
+        """Add one message to the chunk in progress; write the chunk once it is full, or
+        first when the message is of the other kind (``packed``: into a compressed
+        chunk; None: as ``packs`` says)."""
+        if packed is None:
+            packed = self.packs(channel_id, data)
+        packed = packed and self._compress is not None
+        if packed != self._packing:
+            self._write_chunk()
+            self._packing = packed
         if not self._pieces:
             self._chunk_start = self._chunk_end = log_time
         else:
@@ -126,8 +166,8 @@ class McapFileWriter:
         """The chunk record and its message indexes, then a fresh chunk."""
         if not self._pieces:
             return
-        name = self._name
-        if self._compress is None:
+        name = self._name if self._packing else b""
+        if not self._packing:
             crc = 0
             for p in self._pieces:
                 crc = crc32(p, crc)

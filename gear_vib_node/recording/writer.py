@@ -10,8 +10,10 @@
   ``gear_vib_condition``: every change of the condition topic in it (condition.py);
 - log_time = publish_time = the message's time on the recording epoch: the run's start
   (Unix ns) plus the simulation time of the chunk's first sample (wire.time_ns);
-- chunked, compressed (zstd by default, lz4 or none), split by size and/or simulated
-  duration at chunk boundaries, sequential names ``<name>_<i>.mcap``;
+- chunked, compressed (zstd by default, lz4 or none) where it pays: the topics that
+  compression shrinks by less than ``record.compress_min_saving`` go into uncompressed
+  chunks (mcapfile.py); split by size and/or simulated duration at chunk boundaries,
+  sequential names ``<name>_<i>.mcap``;
 - every MCAP chunk goes to the OS as it completes (mcapfile.py: the messages' bytes by
   reference, with no copy through Python buffers), so a killed writer leaves every
   completed chunk readable; a directory target also gets a rosbag2
@@ -70,7 +72,8 @@ class RecorderError(OSError):
 
 @dataclass(frozen=True)
 class RecordOptions:
-    """How to write: compression, chunk size (bytes), splitting (0 = never)."""
+    """How to write: compression (and the least saving, a fraction, for which a topic is
+    compressed), chunk size (bytes), splitting (0 = never)."""
 
     compression: str = "zstd"
     zstd_level: int = -5
@@ -78,6 +81,7 @@ class RecordOptions:
     split_size_bytes: int = 0
     split_duration_s: float = 0.0
     min_free_bytes: int = 0
+    min_saving: float = 0.1
 
     @classmethod
     def of(cls, params) -> RecordOptions:
@@ -86,7 +90,8 @@ class RecordOptions:
                    int(params["record.chunk_size"]),
                    int(params["record.split_size_mb"] * 1e6),
                    float(params["record.split_duration_s"]),
-                   int(params["record.min_free_mb"] * 1e6))
+                   int(params["record.min_free_mb"] * 1e6),
+                   float(params["record.compress_min_saving"]))
 
 
 class McapRecorder:
@@ -141,7 +146,8 @@ class McapRecorder:
         except OSError as exc:
             raise RecorderError(f"cannot record to {path}: {exc.strerror or exc}") from exc
         self._writer = McapFileWriter(self._fh, self.options.chunk_size,
-                                      self.options.compression, self.options.zstd_level)
+                                      self.options.compression, self.options.zstd_level,
+                                      self.options.min_saving)
         self._writer.start(profile="ros2", library=f"{LIBRARY} {self.meta.version}")
         self._writer.add_metadata(META_NAME, self.meta.record())
         audio = audio_record(Params.from_json(self.meta.params_json))
@@ -197,11 +203,15 @@ class McapRecorder:
         stats = self.current
         self._guard_disk(sum(len(m.data) for m in messages))
         try:
-            for m in messages:
-                cid = self._channel(m.topic, m.type)
-                self._writer.add_message(cid, log_time=m.time_ns, data=m.data,
+            ids = [self._channel(m.topic, m.type) for m in messages]
+            packed = [self._writer.packs(cid, m.data) for cid, m in zip(ids, messages, strict=True)]
+            # the compressed kind first, in order: one chunk kind after the other, so
+            # that no chunk of this batch spans a chunk of the next
+            for i in sorted(range(len(messages)), key=lambda i: not packed[i]):
+                m = messages[i]
+                self._writer.add_message(ids[i], log_time=m.time_ns, data=m.data,
                                          publish_time=m.time_ns,
-                                         sequence=stats.counts[m.topic])
+                                         sequence=stats.counts[m.topic], packed=packed[i])
                 stats.add(m.topic, m.time_ns, len(m.data))
                 if m.topic.endswith("/condition"):
                     self._condition.observe(m)
