@@ -17,7 +17,7 @@ Usage (inside a loopback-only network namespace; `make soak` does this):
     python bench/soak_node.py [--duration-s 3600] [--every 10] [--keep] [--set KEY=VALUE ...]
 --set overrides the node's parameters after the soak's own (e.g. realtime.factor=0 or
 record.split_size_mb=20, to see whether memory follows chunks or files).
-A full recording takes about 12.4 MB per simulated second (45 GB an hour); with less than
+A full recording takes about 12.7 MB per simulated second (46 GB an hour); with less than
 --duration-s x 14 MB free, the soak records `dte` and `/diagnostics` only, and says so.
 """
 
@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-BYTES_PER_S = 14e6  # a full recording at the defaults (745 MB a minute), with margin
+BYTES_PER_S = 14e6  # a full recording at the defaults (763 MB a minute), with margin
 
 
 def rss_kb(pid: int) -> int:
