@@ -19,6 +19,7 @@ Usage: python bench/bench_recording.py [--fast-s 15] [--seconds 10]
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -192,6 +193,9 @@ def main() -> None:
             cpu: dict[str, list[dict[str, float]]] = {k: [] for k in sets}
             for _ in range(args.pairs):  # alternate, so drifts in machine load cancel
                 for key, options in sets.items():
+                    # the last run's recording written back first: the kernel's writeback
+                    # of a few GB would take the next run's CPU (8 points of loss)
+                    os.sync()
                     threads: dict[str, float] = {}
                     runs[key].append(node_rtf(args.fast_s, *options, threads=threads))
                     cpu[key].append(threads)

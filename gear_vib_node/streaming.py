@@ -237,6 +237,11 @@ class Pipeline:
         return self._stop.is_set()
 
     @property
+    def paced(self) -> bool:
+        """Whether chunks are published on a schedule (a factor above 0 in force)."""
+        return self.pacer.factor > 0.0
+
+    @property
     def stopped(self) -> bool:
         """True once stop was requested and both threads have finished."""
         return self._stop.is_set() and not any(t.is_alive() for t in self._threads)

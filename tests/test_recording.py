@@ -465,3 +465,72 @@ def test_bag_metadata_lists_every_file_in_bounded_memory(tmp_path):
     assert got["custom_data"] == {"gear_vib_node.version": "1"}
     assert yaml.safe_load(got["topics_with_message_count"][0]["topic_metadata"][
         "offered_qos_profiles"])[0]["depth"] == 10
+
+
+class _SlowRecorder:
+    """A McapRecorder's interface that takes its time and fails on one batch."""
+
+    def __init__(self, fail_on: str = ""):
+        import threading
+
+        self.target = Path("slow.mcap")
+        self.written: list[str] = []
+        self.threads: list[str] = []
+        self.fail_on = fail_on
+        self.closed = False
+        self._threading = threading
+
+    def write_batch(self, batch):
+        import time
+
+        from gear_vib_node.recording.writer import RecorderError
+
+        time.sleep(0.01)
+        if batch[0].topic == self.fail_on:
+            raise RecorderError(f"{self.target}: disk full")
+        self.written.append(batch[0].topic)
+        self.threads.append(self._threading.current_thread().name)
+
+    def close(self):
+        self.closed = True
+
+
+def _batch(name: str):
+    from gear_vib_node.wire import MULTIARRAY_TYPE, Serialized
+
+    return [Serialized(name, MULTIARRAY_TYPE, b"x", 0)]
+
+
+def test_inline_batches_are_written_after_the_queued_ones_in_the_callers_thread():
+    """A stream at factor 0 writes inline (node._emit): what was queued before goes
+    first, then the batch in the caller's own thread, so the file stays in order."""
+    import threading
+
+    from gear_vib_node.recording.writer import BackgroundRecorder
+
+    slow = _SlowRecorder()
+    rec = BackgroundRecorder(slow)
+    for i in range(5):
+        rec.write_batch(_batch(f"/q{i}"))
+    rec.write_batch(_batch("/inline"), inline=True)
+    assert slow.written == [f"/q{i}" for i in range(5)] + ["/inline"]
+    assert slow.threads[-1] == threading.current_thread().name
+    assert set(slow.threads[:-1]) == {"recorder"}
+    rec.write_batch(_batch("/after"))
+    rec.close()
+    assert slow.written[-1] == "/after" and slow.closed
+
+
+def test_an_inline_failure_is_raised_at_once_and_later_batches_are_dropped():
+    from gear_vib_node.recording.writer import BackgroundRecorder, RecorderError
+
+    slow = _SlowRecorder(fail_on="/bad")
+    rec = BackgroundRecorder(slow)
+    rec.write_batch(_batch("/ok"))
+    with pytest.raises(RecorderError, match="disk full"):
+        rec.write_batch(_batch("/bad"), inline=True)
+    with pytest.raises(RecorderError):
+        rec.write_batch(_batch("/later"))
+    with pytest.raises(RecorderError):
+        rec.close()
+    assert slow.written == ["/ok"] and slow.closed

@@ -74,6 +74,36 @@ def test_node_recording_is_standard_and_equals_offline(listener, tmp_path):
             assert dims_a == dims_b and np.array_equal(va, vb), f"{topic} differs"
 
 
+def test_node_at_factor_0_records_inline_a_whole_run(listener, tmp_path):
+    """At factor 0 the node writes its recording in the publishing thread (inline, no
+    deadline to keep) and /diagnostics from the executor's: the file is whole, every
+    sample of the run is in it once, in order, and it equals the offline run's."""
+    from std_msgs.msg import Float64MultiArray
+
+    node = NodeProcess("realtime.factor=0", "record.enabled=true",
+                       f"record.path={tmp_path / 'fast.mcap'}", "diagnostics.period_s=0.2")
+    listener.subscribe(Float64MultiArray, node.topic("dte"))
+    listener.wait_for(node.topic("dte"), 40, timeout=60)
+    time.sleep(0.5)
+    assert node.stop() == 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # finished: summary and footer
+        rec = load(tmp_path / "fast.mcap")
+    t = rec.topics[f"{node.ns}/acceleration"]["t"]
+    assert t.size >= 40 * 2560
+    assert np.array_equal(np.round(t * FS), np.arange(t.size))  # no gap, no repeat
+    assert len(rec.diagnostics) >= 2
+    offline = tmp_path / "offline.mcap"
+    subprocess.run([sys.executable, "-m", "gear_vib_node", "simulate", "--duration", "0.2",
+                    "--out", str(offline), "--quiet"], check=True, timeout=120)
+    live, off = _messages(tmp_path / "fast.mcap"), _messages(offline)
+    for topic in ("dte", "acceleration", "tacho"):
+        n = len(off[topic])  # the offline run's chunks: the live run's first
+        assert n >= 3 and len(live[topic]) >= n
+        for a, b in zip(live[topic][:n], off[topic], strict=True):
+            assert np.array_equal(decode_multiarray(a)[1], decode_multiarray(b)[1]), topic
+
+
 def test_hard_kill_loses_at_most_the_last_chunk(listener, tmp_path):
     from std_msgs.msg import Float64MultiArray
 

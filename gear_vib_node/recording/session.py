@@ -76,15 +76,16 @@ class RecordingSession:
         """Whether the recording, still running, keeps ``topic`` (absolute)."""
         return self._recorder is not None and wanted(topic, self.topics)
 
-    def write(self, batch: list[Serialized]) -> str | None:
-        """Queue the wanted messages of a batch; returns the reason if recording just
-        failed (once), else None."""
+    def write(self, batch: list[Serialized], inline: bool = False) -> str | None:
+        """Queue the wanted messages of a batch (``inline``: write them in this thread,
+        for a caller with no deadline; BackgroundRecorder); returns the reason if
+        recording just failed (once), else None."""
         keep = [m for m in batch if wanted(m.topic, self.topics)]
         with self._lock:
             if self._recorder is None or not keep:
                 return None
             try:
-                self._recorder.write_batch(keep)
+                self._recorder.write_batch(keep, inline)
             except RecorderError as exc:
                 self._close_locked()
                 if not self.failed:

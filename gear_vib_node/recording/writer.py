@@ -280,6 +280,12 @@ class BackgroundRecorder:
     The queue is bounded (``max_batches``); when the disk cannot keep up the caller waits
     rather than dropping data. A failure is kept and reported by ``error``; later batches
     are discarded, and the file is finished cleanly so nothing already written is lost.
+
+    A caller with no deadline to keep (a stream at factor 0) writes ``inline``: in its own
+    thread, after what is queued. On two cores, where the solver holds one, a recorder
+    thread beside the publishing one only takes turns with it on the other core, handing
+    the interpreter lock and the chunk's bytes across at every turn: writing inline gave
+    the stream 11-26 % more throughput (a ROS-free pipeline, alternating runs).
     """
 
     def __init__(self, recorder: McapRecorder, max_batches: int = 256):
@@ -287,6 +293,7 @@ class BackgroundRecorder:
 
         self.recorder = recorder
         self.error: RecorderError | None = None
+        self._lock = threading.Lock()  # one writer at a time: the thread or a caller
         self._queue: queue.Queue[list[Serialized] | None] = queue.Queue(max_batches)
         self._thread = threading.Thread(target=self._run, name="recorder", daemon=True)
         self._thread.start()
@@ -295,26 +302,41 @@ class BackgroundRecorder:
     def target(self) -> Path:
         return self.recorder.target
 
-    def write_batch(self, messages: list[Serialized]) -> None:
-        """Queue one chunk's messages (raises the writer's error, once it has failed)."""
+    def write_batch(self, messages: list[Serialized], inline: bool = False) -> None:
+        """Queue one chunk's messages, or with ``inline`` write them now, after what is
+        queued (raises the writer's error, once it has failed)."""
         if self.error is not None:
             raise self.error
-        self._queue.put(messages)
+        if not inline:
+            self._queue.put(messages)
+            return
+        self._queue.join()  # the queued batches first: the file stays in order
+        self._write(messages)
+        if self.error is not None:
+            raise self.error
+
+    def _write(self, batch: list[Serialized]) -> None:
+        with self._lock:
+            if self.error is not None:
+                return
+            try:
+                self.recorder.write_batch(batch)
+            except RecorderError as exc:
+                self.error = exc
 
     def _run(self) -> None:
         name_this_thread(RECORDER_THREAD)
         while True:
             batch = self._queue.get()
-            if batch is None:
-                break
-            if self.error is not None:
-                continue
             try:
-                self.recorder.write_batch(batch)
-            except RecorderError as exc:
-                self.error = exc
+                if batch is None:
+                    break
+                self._write(batch)
+            finally:
+                self._queue.task_done()
         try:
-            self.recorder.close()
+            with self._lock:
+                self.recorder.close()
         except OSError as exc:
             self.error = self.error or RecorderError(str(exc))
 

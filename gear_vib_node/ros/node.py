@@ -215,7 +215,8 @@ class GearVibNode(Node):
                 pub.publish(m.data)
             resolved.append(Serialized(pub.topic_name, m.type, m.data, m.time_ns))
         if self.recording is not None:
-            failure = self.recording.write(resolved)
+            # at factor 0 no deadline waits on the write: it goes inline (writer.py)
+            failure = self.recording.write(resolved, inline=not self.pipeline.paced)
             if failure:
                 self._error(failure)
 
