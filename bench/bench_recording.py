@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -40,6 +41,19 @@ def node_rtf(seconds: float, *sets: str, threads: dict[str, float] | None = None
     """Throughput at factor 0 with these --set options (see bench_node); ``threads``, if
     given, receives each node thread's CPU per simulated second (s), by OS name."""
     return node_rtf_factor0(seconds, *sets, ns=f"/bench_rec{len(sets)}", threads=threads)
+
+
+def fresh_run(seconds: float, folder: Path, *sets: str,
+              threads: dict[str, float] | None = None) -> float:
+    """node_rtf on a disk as the first run found it: the last run's recording written back
+    (its writeback of a few GB would take this run's CPU), and this run's recording in
+    ``folder`` removed after it (GBs of recordings in the page cache make the kernel
+    reclaim pages at every later write, and fill the disk)."""
+    os.sync()
+    try:
+        return node_rtf(seconds, *sets, threads=threads)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def thread_cpu_line(runs: list[dict[str, float]]) -> str:
@@ -82,9 +96,9 @@ def viewing_cost(tmp: Path, args) -> None:
               "view.audio=pinion_bearing_y")
     off, on, full = [], [], []
     for _ in range(args.pairs):
-        off.append(node_rtf(args.fast_s, *rec, "view.summary=false"))
-        on.append(node_rtf(args.fast_s, *rec))
-        full.append(node_rtf(args.fast_s, *rec, *extras))
+        off.append(fresh_run(args.fast_s, tmp / "view", *rec, "view.summary=false"))
+        on.append(fresh_run(args.fast_s, tmp / "view", *rec))
+        full.append(fresh_run(args.fast_s, tmp / "view", *rec, *extras))
     a, b, c = (statistics.median(x) for x in (off, on, full))
     print(f"viewing topics, recording (median of {args.pairs} alternating runs): "
           f"{a:.1f}x without the summary, {b:.1f}x with it (cost {100 * (1 - b / a):.1f} %), "
@@ -193,11 +207,9 @@ def main() -> None:
             cpu: dict[str, list[dict[str, float]]] = {k: [] for k in sets}
             for _ in range(args.pairs):  # alternate, so drifts in machine load cancel
                 for key, options in sets.items():
-                    # the last run's recording written back first: the kernel's writeback
-                    # of a few GB would take the next run's CPU (8 points of loss)
-                    os.sync()
                     threads: dict[str, float] = {}
-                    runs[key].append(node_rtf(args.fast_s, *options, threads=threads))
+                    runs[key].append(fresh_run(args.fast_s, tmp / key, *options,
+                                               threads=threads))
                     cpu[key].append(threads)
             p = statistics.median(runs["plain"])
             for key in RECORDINGS:
