@@ -284,8 +284,8 @@ class BackgroundRecorder:
     A caller with no deadline to keep (a stream at factor 0) writes ``inline``: in its own
     thread, after what is queued. On two cores, where the solver holds one, a recorder
     thread beside the publishing one only takes turns with it on the other core, handing
-    the interpreter lock and the chunk's bytes across at every turn: writing inline gave
-    the stream 11-26 % more throughput (a ROS-free pipeline, alternating runs).
+    the interpreter lock and the chunk's bytes across at every turn: writing inline took
+    the node at factor 0 from 15.8x to 17.6x (recording at the defaults, alternating).
     """
 
     def __init__(self, recorder: McapRecorder, max_batches: int = 256):
