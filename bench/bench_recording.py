@@ -35,6 +35,7 @@ THREADS = ("gvn-compute", "gvn-publish", "gvn-recorder")
 # the recordings compared with the node not recording: name -> (record.compression,
 # record.compress_min_saving); the first is the default
 RECORDINGS = {"zstd": ("zstd", 0.1), "zstd everywhere": ("zstd", 0.0), "none": ("none", 0.1)}
+FILE_KINDS = {**RECORDINGS, "lz4": ("lz4", 0.1)}  # the recorder alone and file sizes
 
 
 def node_rtf(seconds: float, *sets: str, threads: dict[str, float] | None = None) -> float:
@@ -151,10 +152,9 @@ def writer_cpu(tmp: Path, chunks: int = 40, repeats: int = 5) -> str:
     p, made, compute = default_chunks(chunks)
     messages = StreamMessages(p, 0)
     batches = [messages.chunk(c) for c in made]
-    kinds = {**RECORDINGS, "lz4": ("lz4", 0.1)}
-    costs: dict[str, list[float]] = {k: [] for k in kinds}
+    costs: dict[str, list[float]] = {k: [] for k in FILE_KINDS}
     for i in range(repeats):  # alternating
-        for key, (comp, saving) in kinds.items():
+        for key, (comp, saving) in FILE_KINDS.items():
             path = tmp / f"cpu_{i}.mcap"
             rec = McapRecorder(path, RecordOptions(compression=comp, min_saving=saving),
                                RunMeta.of(p), {})
@@ -228,7 +228,7 @@ def main() -> None:
               "per simulated minute of payload (before compression)")
         print(summary_cpu_share())
         print(writer_cpu(tmp))
-        for key, (comp, saving) in {**RECORDINGS, "lz4": ("lz4", 0.1)}.items():
+        for key, (comp, saving) in FILE_KINDS.items():
             f = tmp / "size.mcap"
             offline_file(f, args.seconds, f"record.compression={comp}",
                          f"record.compress_min_saving={saving}")
