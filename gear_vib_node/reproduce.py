@@ -305,11 +305,9 @@ def numbers_table(contact_lines: dict[str, Any], potential_energy: dict[str, Any
     return "\n".join(lines)
 
 
-def write_doc(doc: Path, out: Path) -> None:
-    """Write the numbers table of ``out``/results.json and ``out``/pe/results.json into
-    ``doc`` between its markers."""
-    from gear_vib_node.docpages import write_between
-
+def runs_of(out: Path) -> list[dict[str, Any]]:
+    """The results of both runs: ``out``/results.json (contact lines) and
+    ``out``/pe/results.json (potential energy), each with every finding."""
     runs = []
     for folder in (out, out / PE_FOLDER):
         path = folder / "results.json"
@@ -323,6 +321,14 @@ def write_doc(doc: Path, out: Path) -> None:
         if missing:
             raise UserError(f"{path}: no results of {', '.join(missing)}; run every finding "
                             "(no --only)")
+    return runs
+
+
+def write_doc(doc: Path, out: Path) -> None:
+    """Write the numbers table of ``runs_of(out)`` into ``doc`` between its markers."""
+    from gear_vib_node.docpages import write_between
+
+    runs = runs_of(out)
     try:
         write_between(doc, PAGE, numbers_table(*runs))
     except OSError as exc:

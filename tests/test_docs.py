@@ -73,15 +73,12 @@ def test_reproduction_figures_exist():
 def test_reproduction_md_numbers_are_the_runs():
     """docs/REPRODUCTION.md quotes the numbers `make reproduce` wrote to the two runs'
     results.json."""
-    import json
-
     from gear_vib_node.docpages import markers
-    from gear_vib_node.reproduce import PAGE, PE_FOLDER, numbers_table
+    from gear_vib_node.reproduce import PAGE, numbers_table, runs_of
 
     begin, end = markers(PAGE)
     doc = (ROOT / "docs" / "REPRODUCTION.md").read_text()
-    figures = ROOT / "docs" / "figures"
-    runs = [json.loads((f / "results.json").read_text()) for f in (figures, figures / PE_FOLDER)]
+    runs = runs_of(ROOT / "docs" / "figures")
     quoted = doc.split(begin, 1)[1].split(end, 1)[0].strip()
     assert quoted == numbers_table(*runs), "docs/REPRODUCTION.md is stale: run `make reproduce`"
 
@@ -128,10 +125,9 @@ def test_reproduce_doc_writes_the_table_and_refuses_bad_input(tmp_path, capsys):
     import json
 
     from gear_vib_node.docpages import markers
-    from gear_vib_node.reproduce import PAGE, PE_FOLDER, main, numbers_table
+    from gear_vib_node.reproduce import PAGE, PE_FOLDER, main, numbers_table, runs_of
 
-    figures = ROOT / "docs" / "figures"
-    runs = [json.loads((f / "results.json").read_text()) for f in (figures, figures / PE_FOLDER)]
+    runs = runs_of(ROOT / "docs" / "figures")
     out = tmp_path / "figs"
     (out / PE_FOLDER).mkdir(parents=True)
     (out / "results.json").write_text(json.dumps(runs[0]))
