@@ -86,7 +86,7 @@ class FoxgloveOutlet:
         if channel is None:
             channel = self._channel(topic, m.type)
             self._channels[topic] = channel
-        channel.log(m.data, log_time=m.time_ns)
+        channel.log(bytes(m.data), log_time=m.time_ns)  # it takes bytes alone
 
     @staticmethod
     def _channel(topic: str, type_name: str):

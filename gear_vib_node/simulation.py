@@ -20,6 +20,7 @@ import numpy as np
 from gear_vib_node.model.equations import OUT, P, Packed, pack, pinion_motion
 from gear_vib_node.model.equilibrium import static_equilibrium
 from gear_vib_node.model.feasibility import check_modes
+from gear_vib_node.model.jit import kernel
 from gear_vib_node.params import SCHEMA, Params
 from gear_vib_node.profiles import (
     LoadProfile,
@@ -84,6 +85,21 @@ class Chunk:
     def table(self) -> np.ndarray:
         """The samples as one (n, 1 + N_AUX) array: ``t``, then OUTPUTS in order."""
         return np.column_stack([self.t, self.values])
+
+    def gather(self, columns: np.ndarray, out: np.ndarray) -> None:
+        """``out[:] = table()[:, columns]`` (out: n rows by len(columns)), in one compiled
+        pass without the table: the node writes each topic's samples this way straight
+        into its message (wire.multiarray_buffer)."""
+        _gather(self.t, np.ascontiguousarray(self.values), columns, out)
+
+
+@kernel
+def _gather(t: np.ndarray, values: np.ndarray, columns: np.ndarray, out: np.ndarray) -> None:
+    """out[r, j] = t[r] where columns[j] is 0, else values[r, columns[j] - 1]."""
+    for r in range(out.shape[0]):
+        for j in range(columns.size):
+            c = columns[j]
+            out[r, j] = t[r] if c == 0 else values[r, c - 1]
 
 
 @dataclass

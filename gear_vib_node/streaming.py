@@ -34,6 +34,7 @@ from gear_vib_node.measurement.tacho import Tacho
 from gear_vib_node.osthreads import COMPUTE_THREAD, PUBLISH_THREAD, name_this_thread
 from gear_vib_node.pacing import Pacer, PacingStats
 from gear_vib_node.params import ParamError, Params
+from gear_vib_node.signals import OUTPUTS
 from gear_vib_node.simulation import Chunk, Simulation
 from gear_vib_node.solver import SolverError
 from gear_vib_node.spectra import SpectrumBuffer
@@ -44,6 +45,7 @@ from gear_vib_node.wire import (
     Serialized,
     encode_clock,
     encode_multiarray,
+    multiarray_buffer,
     time_ns,
 )
 
@@ -68,8 +70,8 @@ class StreamMessages:
         self._columns = {name: column_indices(spec) for name, spec in self.topics.items()
                          if spec.kind == "samples"}
         spec = self.topics["spectrum"]
-        self._spectrum_cols = column_indices(
-            TopicSpec("spectrum_source", "", "samples", "", "", spec.channels[1:]))
+        # the spectrum's channels (after its frequency) as columns of a chunk's values
+        self._spectrum_cols = np.array([OUTPUTS.index(c) for c in spec.channels[1:]])
         self._spectrum = SpectrumBuffer(params["spectrum.length"], len(spec.channels) - 1,
                                         self.fs)
         self._every = int(params["spectrum.every_chunks"])
@@ -92,10 +94,9 @@ class StreamMessages:
         runs, so a topic taken later carries what it would have carried all along. The
         condition always goes: a recording must say what was wrong and when."""
         want = wanted or _every
-        table = chunk.table()
         t0 = time_ns(float(chunk.t[0]), self.start_ns)
-        out = [Serialized(name, MULTIARRAY_TYPE, array_bytes(self.topics[name],
-                                                             table[:, cols]), t0)
+        out = [Serialized(name, MULTIARRAY_TYPE, sample_bytes(self.topics[name], chunk, cols),
+                          t0)
                for name, cols in self._columns.items() if want(name)]
         channels = chunk.channels()
         if want("tacho"):
@@ -119,7 +120,7 @@ class StreamMessages:
             out.append(Serialized("condition", MULTIARRAY_TYPE,
                                   array_bytes(self.topics["condition"],
                                               chunk.condition_rows()), t0))
-        self._spectrum.push(table[:, self._spectrum_cols])
+        self._spectrum.push(chunk.values[:, self._spectrum_cols])
         self._chunks += 1
         spectrum = None
         due = self._spectrum.ready and self._chunks % self._every == 0
@@ -130,7 +131,7 @@ class StreamMessages:
                 out.append(Serialized("spectrum", MULTIARRAY_TYPE,
                                       array_bytes(self.topics["spectrum"], spectrum[0]),
                                       spectrum[1]))
-        out += self.view.messages(table, self._columns, t0, rows, spectrum, want)
+        out += self.view.messages(chunk, t0, rows, spectrum, want)
         if self.clock and want("/clock"):
             end = time_ns((chunk.first_index + len(chunk)) / self.fs, self.start_ns)
             out.append(Serialized("/clock", CLOCK_TYPE, encode_clock(end), end))
@@ -144,6 +145,16 @@ def _every(topic: str) -> bool:  # noqa: ARG001 - the Wanted of a caller that ta
 def array_bytes(spec: TopicSpec, rows: np.ndarray) -> bytes:
     """The CDR of one Float64MultiArray of ``spec``'s documented layout."""
     return encode_multiarray(layout_dims(spec, rows.shape[0]), rows)
+
+
+def sample_bytes(spec: TopicSpec, chunk: Chunk, columns: np.ndarray) -> memoryview:
+    """``array_bytes(spec, chunk.table()[:, columns])``, the samples written straight
+    into the message (Chunk.gather): the table, the column copy and the join's copy
+    took 0.3 ms of the publish thread per chunk at the defaults."""
+    n = len(chunk)
+    data, values = multiarray_buffer(layout_dims(spec, n), n * columns.size)
+    chunk.gather(columns, values.reshape(n, columns.size))
+    return data
 
 
 class LiveParams:

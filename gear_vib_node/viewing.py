@@ -18,11 +18,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gear_vib_node.layouts import STATISTICS, Dim, load_topics, waveform_topic
-from gear_vib_node.signals import CHANNELS, label
+from gear_vib_node.signals import OUTPUTS, label
 from gear_vib_node.wire import (
     MULTIARRAY_TYPE,
     RAW_AUDIO_TYPE,
@@ -31,6 +32,9 @@ from gear_vib_node.wire import (
     encode_raw_audio,
     time_ns,
 )
+
+if TYPE_CHECKING:  # the readers import this module: no model, no numba for them
+    from gear_vib_node.simulation import Chunk
 
 PCM_FULL_SCALE = 32767
 AUDIO_META = "gear_vib_audio"  # the MCAP metadata record of the audio channel
@@ -101,9 +105,9 @@ class ViewMessages:
         self.sensor_rate = int(round(sensor_rate_hz))
         self.sensor_columns = sensor_columns
         self.channels = summary_channels(sensor_columns)
-        order = list(CHANNELS)  # the chunk table's columns: t, then the model's outputs
-        self._own = np.array([order.index(c) for c in self.channels[:len(self.channels)
-                                                                   - len(sensor_columns)]])
+        # the model's channels as columns of a chunk's values (signals.OUTPUTS)
+        self._own = np.array([OUTPUTS.index(c) for c in self.channels[:len(self.channels)
+                                                                     - len(sensor_columns)]])
         self._sensor_cols = np.arange(1, 1 + len(sensor_columns))
         self._dims_label = (",".join(STATISTICS), label(self.channels))
         self.audio_clipped = 0
@@ -112,22 +116,20 @@ class ViewMessages:
         """Whether a wanted waveform shows a spectrum's channel."""
         return any(w.source == "spectrum" and wanted(w.topic) for w in self.waveforms)
 
-    def messages(self, model: np.ndarray, model_columns: dict[str, np.ndarray],
-                 t0_ns: int, sensor_rows: np.ndarray | None,
+    def messages(self, chunk: Chunk, t0_ns: int, sensor_rows: np.ndarray | None,
                  spectrum: tuple[np.ndarray, int] | None,
                  wanted: Callable[[str], bool]) -> list[Serialized]:
-        """The additions for one chunk: ``model`` its table (t first), ``model_columns``
-        topic -> its columns' indices in the table; ``sensor_rows`` the sensor message's
-        rows (t first) or None; ``spectrum`` (rows, time ns) when one is computed.
+        """The additions for one chunk: ``sensor_rows`` the sensor message's rows (t
+        first) or None; ``spectrum`` (rows, time ns) when one is computed.
         ``wanted(topic)`` leaves out the summary and the waveforms nobody takes; the audio
         always goes, since its clipping is counted."""
         out = []
         if self.summary and wanted("summary"):
-            out.append(self._summary(model, sensor_rows, t0_ns))
+            out.append(self._summary(chunk.values, sensor_rows, t0_ns))
         for w in self.waveforms:
             if not wanted(w.topic):
                 continue
-            msg = self._waveform(w, model, model_columns, t0_ns, sensor_rows, spectrum)
+            msg = self._waveform(w, chunk, t0_ns, sensor_rows, spectrum)
             if msg is not None:
                 out.append(msg)
         if self.audio and sensor_rows is not None and sensor_rows.size:
@@ -139,11 +141,12 @@ class ViewMessages:
                                   encode_raw_audio(ns, pcm, self.sensor_rate), ns))
         return out
 
-    def _summary(self, model: np.ndarray, sensor_rows: np.ndarray | None, t0_ns: int
+    def _summary(self, values: np.ndarray, sensor_rows: np.ndarray | None, t0_ns: int
                  ) -> Serialized:
+        """``values``: a chunk's model outputs (samples x signals.OUTPUTS)."""
         from gear_vib_node.summary import summary_rows  # compiled: not for the readers
 
-        own = summary_rows(model, self._own)
+        own = summary_rows(values, self._own)
         n_sensor = len(self.sensor_columns)
         theirs = (summary_rows(sensor_rows, self._sensor_cols) if sensor_rows is not None
                   else np.full((len(STATISTICS), n_sensor), np.nan))
@@ -153,8 +156,7 @@ class ViewMessages:
         data = encode_multiarray((Dim(rows_label, n, n * c), Dim(cols_label, c, c)), rows)
         return Serialized("summary", MULTIARRAY_TYPE, data, t0_ns)
 
-    def _waveform(self, w: Waveform, model: np.ndarray, model_columns: dict[str, np.ndarray],
-                  t0_ns: int, sensor_rows: np.ndarray | None,
+    def _waveform(self, w: Waveform, chunk: Chunk, t0_ns: int, sensor_rows: np.ndarray | None,
                   spectrum: tuple[np.ndarray, int] | None) -> Serialized | None:
         topics = load_topics()
         if w.source == "sensor":
@@ -168,9 +170,8 @@ class ViewMessages:
             rows, ns = spectrum
             column = rows[:, topics["spectrum"].channels.index(w.channel)]
             rows_label = "frequency"
-        else:
-            index = list(topics[w.source].channels).index(w.channel)
-            column = model[:, model_columns[w.source][index]]
+        else:  # a model channel: the same samples in every topic that carries it
+            column = chunk.channel(w.channel)
             ns, rows_label = t0_ns, "sample"
         return Serialized(w.topic, MULTIARRAY_TYPE,
                           waveform_bytes(w.channel, np.ascontiguousarray(column), rows_label),

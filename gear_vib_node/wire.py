@@ -44,11 +44,14 @@ class CdrError(ValueError):
 @dataclass(frozen=True)
 class Serialized:
     """One message ready to publish or record: topic (relative as in msgs_doc, or
-    absolute), ROS type name, CDR bytes, and its time (ns on the recording epoch)."""
+    absolute), ROS type name, CDR bytes, and its time (ns on the recording epoch).
+
+    ``data`` is bytes, or a memoryview of them (multiarray_buffer: the sample streams):
+    ``bytes(data)`` for an API that takes bytes alone, at no cost when it is bytes."""
 
     topic: str
     type: str
-    data: bytes
+    data: bytes | memoryview
     time_ns: int
 
 
@@ -109,6 +112,23 @@ def encode_multiarray(dims: Sequence[tuple[str, int, int]], rows: np.ndarray) ->
     values = np.ascontiguousarray(rows, dtype="<f8")
     # join reads the array's buffer itself: tobytes() would copy the values once more
     return b"".join((_multiarray_head(tuple(map(tuple, dims)), values.size), values.data))
+
+
+def multiarray_buffer(dims: Sequence[tuple[str, int, int]], count: int
+                      ) -> tuple[memoryview, np.ndarray]:
+    """A Float64MultiArray's CDR (layout dims, data offset 0) with room for ``count``
+    values, and a writable float64 view of that room: what the caller writes into the
+    view is the message, with no copy of the values through a table or a join.
+
+    The message is a memoryview: a bytes-like object the recorder, ``b"".join`` and the
+    decoders take as they are (rclpy's ``publish`` wants ``bytes(message)``). It starts
+    4 bytes into its buffer, so that the values, 4 bytes past an 8-byte boundary of the
+    message (its encapsulation header), sit on an 8-byte boundary of the buffer."""
+    head = _multiarray_head(tuple(map(tuple, dims)), count)
+    pad = -len(head) % 8
+    raw = np.empty(pad + len(head) + 8 * count, dtype=np.uint8)
+    raw[pad:pad + len(head)] = np.frombuffer(head, dtype=np.uint8)
+    return memoryview(raw.data)[pad:], raw[pad + len(head):].view("<f8")
 
 
 @functools.lru_cache(maxsize=256)

@@ -321,6 +321,32 @@ def test_numpy_cdr_encoder_equals_rclpy_serialiser():
             assert ours[-data.size * 8:] == theirs[-data.size * 8:]
 
 
+def test_samples_written_into_their_message_are_the_encoders_bytes():
+    """The stream writes each sample topic's values straight into its message
+    (streaming.sample_bytes): the same bytes as encoding the table's columns, which
+    rclpy reads back, for a chunk from the solver, one in Fortran order and an empty one."""
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float64MultiArray
+
+    from gear_vib_node.layouts import column_indices, sample_topics
+    from gear_vib_node.params import Params
+    from gear_vib_node.simulation import Chunk, Simulation
+    from gear_vib_node.streaming import array_bytes, sample_bytes
+
+    chunk = Simulation(Params.resolve()).run_samples(257)
+    fortran = Chunk(chunk.first_index, chunk.t, chunk.states, np.asfortranarray(chunk.values),
+                    chunk.params)
+    empty = Chunk(0, chunk.t[:0], chunk.states[:0], chunk.values[:0], chunk.params)
+    for c in (chunk, fortran, empty):
+        for spec in sample_topics():
+            cols = column_indices(spec)
+            ours = sample_bytes(spec, c, cols)
+            assert bytes(ours) == array_bytes(spec, c.table()[:, cols]), spec.name
+            back = deserialize_message(bytes(ours), Float64MultiArray)
+            assert np.array_equal(np.asarray(back.data).reshape(len(c), cols.size),
+                                  c.table()[:, cols])
+
+
 def test_clock_and_diagnostics_cdr_equal_rclpy():
     """The ROS-free encoders of /clock and /diagnostics against rclpy's serialiser, and
     the ROS-free decoder against both."""

@@ -212,7 +212,7 @@ class GearVibNode(Node):
                     resolved.append(Serialized(name, m.type, m.data, m.time_ns))
                 continue
             if pub.get_subscription_count() > 0:
-                pub.publish(m.data)
+                pub.publish(bytes(m.data))  # rclpy takes bytes, not a memoryview
             resolved.append(Serialized(pub.topic_name, m.type, m.data, m.time_ns))
         if self.recording is not None:
             # at factor 0 no deadline waits on the write: it goes inline (writer.py)
