@@ -101,18 +101,34 @@ def cpu_seconds(pid: int) -> float:
     return stat_cpu_seconds(Path(f"/proc/{pid}/stat").read_text())
 
 
-def thread_cpu_seconds(pid: int) -> dict[str, float]:
-    """utime + stime (s) of each of a process's threads by its OS name (the node's own
-    threads name themselves: osthreads.py); threads of one name are summed."""
+def _per_thread(pid: int, seconds_of) -> dict[str, float]:
+    """``seconds_of(task folder)`` of each of a process's threads by its OS name (the
+    node's own threads name themselves: osthreads.py); threads of one name are summed."""
     out: dict[str, float] = {}
     for task in Path(f"/proc/{pid}/task").iterdir():
         try:
             name = (task / "comm").read_text().strip()
-            seconds = stat_cpu_seconds((task / "stat").read_text())
+            seconds = seconds_of(task)
         except OSError:  # the thread ended meanwhile
             continue
         out[name] = out.get(name, 0.0) + seconds
     return out
+
+
+def thread_cpu_seconds(pid: int) -> dict[str, float]:
+    """utime + stime (s) of each of a process's threads by its OS name."""
+    return _per_thread(pid, lambda task: stat_cpu_seconds((task / "stat").read_text()))
+
+
+def thread_wait_seconds(pid: int) -> dict[str, float]:
+    """Time (s) each of a process's threads, by its OS name, spent runnable but waiting
+    for a CPU (the run queue: /proc schedstat's second field); empty where the kernel
+    keeps no such count. A thread that waits here is not blocked on anything of ours:
+    the machine's cores are taken by other threads or processes."""
+    if not Path(f"/proc/{pid}/schedstat").exists():
+        return {}
+    return _per_thread(pid, lambda task: int((task / "schedstat").read_text().split()[1])
+                       / 1e9)
 
 
 def start_node(ns: str, *sets: str) -> subprocess.Popen:
@@ -185,27 +201,29 @@ class Probe:
 
 
 def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast",
-                     threads: dict[str, float] | None = None, every_topic: bool = False
-                     ) -> float:
+                     threads: dict[str, float] | None = None, every_topic: bool = False,
+                     waits: dict[str, float] | None = None) -> float:
     """The node's throughput at factor 0 (simulated s per wall s), from the time column a
     subscriber receives over ``seconds`` of wall time, after 2 s of start-up. ``threads``,
     if given, receives the CPU (s) each of the node's threads took per simulated second
-    over the same window, by OS name; ``every_topic``: every topic is subscribed (Probe),
-    so the node serialises and publishes them all."""
+    over the same window, by OS name, and ``waits`` the time each waited for a CPU
+    (thread_wait_seconds); ``every_topic``: every topic is subscribed (Probe), so the node
+    serialises and publishes them all."""
     proc = start_node(ns, "realtime.factor=0", *sets)
     probe = Probe(ns, every_topic)
     try:
         probe.wait_first()
         probe.spin_for(2.0)  # past start-up
         n0 = len(probe.arrivals)
-        cpu0 = thread_cpu_seconds(proc.pid)
+        cpu0, wait0 = thread_cpu_seconds(proc.pid), thread_wait_seconds(proc.pid)
         probe.spin_for(seconds)
-        cpu1 = thread_cpu_seconds(proc.pid)
+        cpu1, wait1 = thread_cpu_seconds(proc.pid), thread_wait_seconds(proc.pid)
         seg = probe.arrivals[n0:]
         simulated = seg[-1][1] - seg[0][1]
-        if threads is not None:
-            threads.update({name: (c - cpu0.get(name, 0.0)) / simulated
-                            for name, c in cpu1.items()})
+        for out, before, after in ((threads, cpu0, cpu1), (waits, wait0, wait1)):
+            if out is not None:
+                out.update({name: (c - before.get(name, 0.0)) / simulated
+                            for name, c in after.items()})
         return simulated / (seg[-1][0] - seg[0][0])
     finally:
         proc.terminate()

@@ -5,7 +5,9 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
   (the default), zstd on every chunk and uncompressed, as seen by a subscriber, and the
   loss in percent (the median of the rounds' ratios), with the CPU each of the node's
   threads takes per 0.05 s chunk: what the recording adds to the publish and recorder
-  threads beside the compute thread's chunk is what the second core has to carry;
+  threads beside the compute thread's chunk is what the second core has to carry; and
+  the time each thread waited for a CPU per chunk (runnable, no core free: the work of
+  all of them, the subscriber's and the kernel's is more than the cores hold);
 - the cost of the viewing topics (viewing.py) while recording: the summary (on by
   default) against view.summary=false, and the optional waveforms and audio on top;
 - the summary's bytes per simulated minute in the file;
@@ -38,27 +40,32 @@ RECORDINGS = {"zstd": ("zstd", 0.1), "zstd everywhere": ("zstd", 0.0), "none": (
 FILE_KINDS = {**RECORDINGS, "lz4": ("lz4", 0.1)}  # the recorder alone and file sizes
 
 
-def node_rtf(seconds: float, *sets: str, threads: dict[str, float] | None = None) -> float:
-    """Throughput at factor 0 with these --set options (see bench_node); ``threads``, if
-    given, receives each node thread's CPU per simulated second (s), by OS name."""
-    return node_rtf_factor0(seconds, *sets, ns=f"/bench_rec{len(sets)}", threads=threads)
+def node_rtf(seconds: float, *sets: str, threads: dict[str, float] | None = None,
+             waits: dict[str, float] | None = None) -> float:
+    """Throughput at factor 0 with these --set options (see bench_node); ``threads`` and
+    ``waits``, if given, receive each node thread's CPU and its wait for a CPU per
+    simulated second (s), by OS name."""
+    return node_rtf_factor0(seconds, *sets, ns=f"/bench_rec{len(sets)}", threads=threads,
+                            waits=waits)
 
 
 def fresh_run(seconds: float, folder: Path, *sets: str,
-              threads: dict[str, float] | None = None) -> float:
+              threads: dict[str, float] | None = None,
+              waits: dict[str, float] | None = None) -> float:
     """node_rtf on a disk as the first run found it: the last run's recording written back
     (its writeback of a few GB would take this run's CPU), and this run's recording in
     ``folder`` removed after it (GBs of recordings in the page cache make the kernel
     reclaim pages at every later write, and fill the disk)."""
     os.sync()
     try:
-        return node_rtf(seconds, *sets, threads=threads)
+        return node_rtf(seconds, *sets, threads=threads, waits=waits)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
 
 def thread_cpu_line(runs: list[dict[str, float]]) -> str:
-    """The median over runs of each of the node's own threads' CPU per chunk (ms)."""
+    """The median over runs of each of the node's own threads' seconds per simulated
+    second (its CPU, or its wait for one), as ms per chunk."""
     from gear_vib_node.params import Params
 
     chunk_s = Params.resolve()["output.chunk_s"]
@@ -205,12 +212,15 @@ def main() -> None:
                                     for key, (comp, saving) in RECORDINGS.items()}
             runs: dict[str, list[float]] = {k: [] for k in sets}
             cpu: dict[str, list[dict[str, float]]] = {k: [] for k in sets}
+            waited: dict[str, list[dict[str, float]]] = {k: [] for k in sets}
             for _ in range(args.pairs):  # alternate, so drifts in machine load cancel
                 for key, options in sets.items():
                     threads: dict[str, float] = {}
+                    waits: dict[str, float] = {}
                     runs[key].append(fresh_run(args.fast_s, tmp / key, *options,
-                                               threads=threads))
+                                               threads=threads, waits=waits))
                     cpu[key].append(threads)
+                    waited[key].append(waits)
             p = statistics.median(runs["plain"])
             for key in RECORDINGS:
                 # each run against the plain one of its round: the machine's drifts cancel
@@ -221,6 +231,10 @@ def main() -> None:
                       f"recording ({key}): loss {100 * (1 - ratio):.1f} %")
             print("  CPU per chunk by thread, ms (median of the rounds): " + "; ".join(
                 f"{key}: {thread_cpu_line(cpu[key])}" for key in sets))
+            # runnable, yet no core free: the chunk's work of every thread (and the
+            # subscriber's, and the kernel's writeback) is more than two cores hold
+            print("  waiting for a CPU per chunk by thread, ms (run queue): " + "; ".join(
+                f"{key}: {thread_cpu_line(waited[key])}" for key in sets if waited[key][0]))
             viewing_cost(tmp, args)
         finally:
             rclpy.shutdown()
