@@ -91,12 +91,15 @@ def freeze_startup_objects() -> int:
 
 
 def warm_up(sim: Simulation) -> None:
-    """Compile the solver, the sensor chain and the summary's statistics (or load them
-    from numba's cache) on throw-away copies, so that the first chunk of the stream costs
-    what every later one does."""
+    """Compile the solver, the messages' gather, the sensor chain and the summary's
+    statistics (or load them from numba's cache) on throw-away copies, so that the first
+    chunk of the stream costs what every later one does."""
+    from gear_vib_node.layouts import column_indices, sample_topics
+    from gear_vib_node.streaming import sample_bytes
     from gear_vib_node.summary import summary_rows
 
-    sim.fork().run_samples(2)
+    spec = sample_topics()[0]
+    sample_bytes(spec, sim.fork().run_samples(2), column_indices(spec))
     SensorChain.warm_up(sim.params)
     summary_rows(np.zeros((2, 2)))  # a float64 table and intp columns, as the stream
 
