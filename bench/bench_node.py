@@ -131,11 +131,13 @@ def thread_wait_seconds(pid: int) -> dict[str, float]:
                        / 1e9)
 
 
-def start_node(ns: str, *sets: str) -> subprocess.Popen:
+def start_node(ns: str, *sets: str, tree: Path | None = None) -> subprocess.Popen:
+    """The node with these --set options, in namespace ``ns``; ``tree``: the checkout
+    whose package it runs (``-m`` imports from the working folder), else this one's."""
     cmd = [sys.executable, "-m", "gear_vib_node", "--set", "node.status_period_s=0"]
     for s in sets:
         cmd += ["--set", s]
-    return subprocess.Popen([*cmd, "--ros-args", "-r", f"__ns:={ns}"],
+    return subprocess.Popen([*cmd, "--ros-args", "-r", f"__ns:={ns}"], cwd=tree,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
@@ -202,14 +204,15 @@ class Probe:
 
 def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast",
                      threads: dict[str, float] | None = None, every_topic: bool = False,
-                     waits: dict[str, float] | None = None) -> float:
+                     waits: dict[str, float] | None = None, tree: Path | None = None
+                     ) -> float:
     """The node's throughput at factor 0 (simulated s per wall s), from the time column a
     subscriber receives over ``seconds`` of wall time, after 2 s of start-up. ``threads``,
     if given, receives the CPU (s) each of the node's threads took per simulated second
     over the same window, by OS name, and ``waits`` the time each waited for a CPU
     (thread_wait_seconds); ``every_topic``: every topic is subscribed (Probe), so the node
-    serialises and publishes them all."""
-    proc = start_node(ns, "realtime.factor=0", *sets)
+    serialises and publishes them all; ``tree``: the checkout to run (start_node)."""
+    proc = start_node(ns, "realtime.factor=0", *sets, tree=tree)
     probe = Probe(ns, every_topic)
     try:
         probe.wait_first()

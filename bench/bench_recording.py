@@ -8,6 +8,9 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
   threads beside the compute thread's chunk is what the second core has to carry; and
   the time each thread waited for a CPU per chunk (runnable, no core free: the work of
   all of them, the subscriber's and the kernel's is more than the cores hold);
+- with ``--baseline REV``: this tree against that commit's (a worktree), alternating:
+  the publish thread's work per chunk outside the node (the messages, the recorder), and
+  the recording node, with and without recording;
 - the cost of the viewing topics (viewing.py) while recording: the summary (on by
   default) against view.summary=false, and the optional waveforms and audio on top;
 - the summary's bytes per simulated minute in the file;
@@ -15,7 +18,7 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
 - bytes per simulated minute per compression (offline recording of --seconds s, scaled);
 - the loader's speed in MB/s of file (median of 3 loads), and per compression.
 
-Usage: python bench/bench_recording.py [--fast-s 15] [--seconds 10]
+Usage: python bench/bench_recording.py [--fast-s 15] [--seconds 10] [--baseline REV]
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_node import node_rtf_factor0, require_loopback_only  # noqa: E402
 
+ROOT = Path(__file__).resolve().parents[1]
 THREADS = ("gvn-compute", "gvn-publish", "gvn-recorder")
 # the recordings compared with the node not recording: name -> (record.compression,
 # record.compress_min_saving); the first is the default
@@ -41,26 +45,111 @@ FILE_KINDS = {**RECORDINGS, "lz4": ("lz4", 0.1)}  # the recorder alone and file 
 
 
 def node_rtf(seconds: float, *sets: str, threads: dict[str, float] | None = None,
-             waits: dict[str, float] | None = None) -> float:
+             waits: dict[str, float] | None = None, tree: Path | None = None) -> float:
     """Throughput at factor 0 with these --set options (see bench_node); ``threads`` and
     ``waits``, if given, receive each node thread's CPU and its wait for a CPU per
-    simulated second (s), by OS name."""
+    simulated second (s), by OS name; ``tree``: the checkout to run (this one)."""
     return node_rtf_factor0(seconds, *sets, ns=f"/bench_rec{len(sets)}", threads=threads,
-                            waits=waits)
+                            waits=waits, tree=tree)
 
 
 def fresh_run(seconds: float, folder: Path, *sets: str,
               threads: dict[str, float] | None = None,
-              waits: dict[str, float] | None = None) -> float:
+              waits: dict[str, float] | None = None, tree: Path | None = None) -> float:
     """node_rtf on a disk as the first run found it: the last run's recording written back
     (its writeback of a few GB would take this run's CPU), and this run's recording in
     ``folder`` removed after it (GBs of recordings in the page cache make the kernel
     reclaim pages at every later write, and fill the disk)."""
     os.sync()
     try:
-        return node_rtf(seconds, *sets, threads=threads, waits=waits)
+        return node_rtf(seconds, *sets, threads=threads, waits=waits, tree=tree)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
+
+
+# the publish thread's work per chunk at factor 0 when recording, outside the node, in
+# the checkout it runs in: every message made, then written (the defaults); prints the
+# medians of both (s of this thread's CPU)
+PUBLISH_WORK = r"""
+import statistics, tempfile, time
+from pathlib import Path
+from gear_vib_node.outlets import absolute, topic_qos
+from gear_vib_node.params import Params
+from gear_vib_node.recording.writer import McapRecorder, RecordOptions
+from gear_vib_node.runmeta import RunMeta
+from gear_vib_node.simulation import Simulation
+from gear_vib_node.streaming import StreamMessages
+p = Params.resolve()
+sim = Simulation(p)
+chunks = [sim.run_samples(p.samples_per_chunk) for _ in range(50)]
+messages = StreamMessages(p, 0)
+made, written = [], []
+with tempfile.TemporaryDirectory() as tmp:
+    rec = McapRecorder(Path(tmp) / "x.mcap", RecordOptions.of(p), RunMeta.of(p),
+                       topic_qos(p, "/"))
+    for c in chunks:
+        t0 = time.thread_time()
+        batch = [absolute(m, "/") for m in messages.chunk(c)]
+        t1 = time.thread_time()
+        rec.write_batch(batch)
+        made.append(t1 - t0)
+        written.append(time.thread_time() - t1)
+    rec.close()
+print(statistics.median(made[10:]), statistics.median(written[10:]))
+"""
+
+
+def publish_work(tree: Path, repeats: int = 8) -> dict[str, list[tuple[float, float]]]:
+    """PUBLISH_WORK in this checkout ("now") and in ``tree`` ("base"), alternating:
+    (messages, recorder) s of CPU per chunk, per run."""
+    out: dict[str, list[tuple[float, float]]] = {"now": [], "base": []}
+    for _ in range(repeats):
+        for side, cwd in (("now", ROOT), ("base", tree)):
+            # -c: the package of the working folder comes first on the path
+            run = subprocess.run([sys.executable, "-c", PUBLISH_WORK], cwd=cwd, check=True,
+                                 capture_output=True, text=True)
+            made, written = map(float, run.stdout.split()[-2:])
+            out[side].append((made, written))
+    return out
+
+
+def against_baseline(baseline: str, tmp: Path, args: argparse.Namespace) -> str:
+    """The node at factor 0 recording at the defaults, this tree against the commit
+    ``baseline`` (a worktree, bench_speed.baseline_worktree), with and without recording,
+    alternating ``args.pairs`` rounds: the throughputs' medians and the median of the
+    rounds' ratios."""
+    from bench_speed import baseline_worktree
+
+    rev, base = baseline_worktree(baseline)
+    # its kernels compiled (or loaded) before the first run, as this tree's already are
+    subprocess.run([sys.executable, "-m", "gear_vib_node", "simulate", "--duration",
+                    "0.05", "--quiet", "--out", str(tmp / "warm.npz")], cwd=base, check=True)
+    recording = ("record.enabled=true", f"record.path={tmp / 'against'}")
+    rates: dict[tuple[str, bool], list[float]] = {}
+    for _ in range(args.pairs):
+        for side, tree in (("now", None), ("base", base)):
+            for records in (False, True):
+                rates.setdefault((side, records), []).append(
+                    fresh_run(args.fast_s, tmp / "against", *(recording if records else ()),
+                              tree=tree))
+    med = {k: statistics.median(v) for k, v in rates.items()}
+    ratio = statistics.median(a / b for a, b in zip(rates["now", True], rates["base", True],
+                                                    strict=True))
+    loss = {side: 100 * (1 - med[side, True] / med[side, False]) for side in ("now", "base")}
+    work = publish_work(base)
+    ms = {side: [1e3 * statistics.median(r[i] for r in work[side]) for i in (0, 1)]
+          for side in work}
+    paired = statistics.median(sum(a) / sum(b) for a, b in zip(work["now"], work["base"],
+                                                               strict=True))
+    return (f"against {rev}, the publish thread's work per chunk outside the node "
+            f"({len(work['now'])} alternating runs): messages {ms['now'][0]:.2f} ms now, "
+            f"{ms['base'][0]:.2f} ms then; recorder {ms['now'][1]:.2f} and "
+            f"{ms['base'][1]:.2f} ms; both, now / then {paired:.3f} (median of the pairs)\n"
+            f"against {rev} ({args.pairs} alternating rounds): recording (zstd) "
+            f"{med['now', True]:.1f}x now, {med['base', True]:.1f}x then, ratio "
+            f"{ratio:.3f}; without recording {med['now', False]:.1f}x and "
+            f"{med['base', False]:.1f}x; loss {loss['now']:.1f} % now, {loss['base']:.1f} % "
+            "then")
 
 
 def thread_cpu_line(runs: list[dict[str, float]]) -> str:
@@ -197,6 +286,7 @@ def main() -> None:
     ap.add_argument("--fast-s", type=float, default=8.0, help="wall s per factor-0 run")
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated s for files")
     ap.add_argument("--pairs", type=int, default=3, help="with/without runs to alternate")
+    ap.add_argument("--baseline", help="a commit to compare the recording node with")
     args = ap.parse_args()
     require_loopback_only("bench_recording")
     import rclpy
@@ -236,6 +326,8 @@ def main() -> None:
             print("  waiting for a CPU per chunk by thread, ms (run queue): " + "; ".join(
                 f"{key}: {thread_cpu_line(waited[key])}" for key in sets if waited[key][0]))
             viewing_cost(tmp, args)
+            if args.baseline:
+                print(against_baseline(args.baseline, tmp, args), flush=True)
         finally:
             rclpy.shutdown()
         print(f"summary topic: {summary_bytes_per_minute(tmp, args.seconds) / 1e6:.2f} MB "

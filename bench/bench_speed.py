@@ -168,6 +168,18 @@ def worktree(rev: str, where: Path) -> Path:
     return where
 
 
+def baseline_worktree(baseline: str) -> tuple[str, Path]:
+    """(short hash, worktree) of the commit ``baseline``, the worktree in the temporary
+    folder (made once, reused); ValueError if it names no commit of this repository."""
+    found = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "--verify",
+                            "--quiet", f"{baseline}^{{commit}}"],
+                           capture_output=True, text=True)
+    if found.returncode != 0:
+        raise ValueError(f"--baseline {baseline}: not a commit of this repository")
+    rev = found.stdout.strip()
+    return rev, worktree(rev, Path(tempfile.gettempdir()) / f"gear_vib_baseline_{rev}")
+
+
 def alternate(now: Worker, then: Worker, windows: int, chunks: int) -> tuple[list, list]:
     """``windows`` rounds of one window each, the order swapped every round."""
     rows_now, rows_then = [], []
@@ -237,13 +249,10 @@ def main() -> None:
     if args.windows < 4 or args.duration <= 0.0:
         ap.error(f"--windows {args.windows} --duration {args.duration}: allowed windows >= 4 "
                  "(the quartiles need four) and duration > 0 s")
-    found = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "--verify",
-                            "--quiet", f"{args.baseline}^{{commit}}"],
-                           capture_output=True, text=True)
-    if found.returncode != 0:
-        ap.error(f"--baseline {args.baseline}: not a commit of this repository")
-    rev = found.stdout.strip()
-    base = worktree(rev, Path(tempfile.gettempdir()) / f"gear_vib_baseline_{rev}")
+    try:
+        rev, base = baseline_worktree(args.baseline)
+    except ValueError as exc:
+        ap.error(str(exc))
     print(f"speed: this tree against {rev} ({base}), {args.windows} alternating windows "
           f"of about {args.duration / args.windows:g} simulated s per side and case (whole "
           f"chunks, at least one), both sides on CPU {args.cpu}")
