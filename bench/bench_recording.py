@@ -288,6 +288,13 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=3, help="with/without runs to alternate")
     ap.add_argument("--baseline", help="a commit to compare the recording node with")
     args = ap.parse_args()
+    if args.baseline:
+        from bench_speed import baseline_worktree
+
+        try:  # a bad commit is told now, not after the other measurements
+            baseline_worktree(args.baseline)
+        except ValueError as exc:
+            ap.error(str(exc))
     require_loopback_only("bench_recording")
     import rclpy
 
