@@ -114,10 +114,11 @@ def publish_work(tree: Path, repeats: int = 8) -> dict[str, list[tuple[float, fl
 
 
 def against_baseline(baseline: str, tmp: Path, args: argparse.Namespace) -> str:
-    """The node at factor 0 recording at the defaults, this tree against the commit
-    ``baseline`` (a worktree, bench_speed.baseline_worktree), with and without recording,
-    alternating ``args.pairs`` rounds: the throughputs' medians and the median of the
-    rounds' ratios."""
+    """This tree against the commit ``baseline`` (a worktree,
+    bench_speed.baseline_worktree): the node at factor 0 with and without recording at
+    the defaults, alternating ``args.pairs`` rounds (the throughputs' medians and the
+    median of the rounds' ratios), then the publish thread's work outside the node
+    (publish_work: quieter than the node's rate on a noisy host)."""
     from bench_speed import baseline_worktree
 
     rev, base = baseline_worktree(baseline)
