@@ -6,6 +6,7 @@ from __future__ import annotations
 import io
 import os
 import struct
+import time
 
 import numpy as np
 import pytest
@@ -232,3 +233,132 @@ def test_compression_goes_where_it_pays(tmp_path):
 def test_a_saving_outside_0_to_1_is_refused(tmp_path):
     with open(tmp_path / "x.mcap", "wb") as fh, pytest.raises(ValueError, match="min_saving"):
         McapFileWriter(fh, 1024, "zstd", min_saving=1.5)
+
+
+def resident_bytes(path) -> int:
+    """Bytes of ``path`` in the page cache (mincore over a private mapping of it)."""
+    import ctypes
+    import mmap
+
+    size = path.stat().st_size
+    page = os.sysconf("SC_PAGE_SIZE")
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.mincore.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
+    with open(path, "rb") as fh:
+        mm = mmap.mmap(fh.fileno(), size, access=mmap.ACCESS_COPY)
+    try:
+        start = ctypes.c_char.from_buffer(mm)
+        vec = (ctypes.c_ubyte * ((size + page - 1) // page))()
+        if libc.mincore(ctypes.addressof(start), size, vec) != 0:
+            pytest.skip(f"mincore: {os.strerror(ctypes.get_errno())}")
+        del start  # the mapping may close once no ctypes object points into it
+        return page * sum(v & 1 for v in vec)
+    finally:
+        mm.close()
+
+
+def write_long(path, window: int, windows: int = 12, pause_s: float = 0.05) -> bytes:
+    """``windows`` windows of 1 MB messages, uncompressed, pausing after each window so
+    that its writeback (asked for by the hint) can finish: what a stream's pace allows.
+    Returns the bytes of every message, in order."""
+    from gear_vib_node.recording import pagecache
+
+    rng = np.random.default_rng(5)
+    sent = []
+    with open(path, "wb", buffering=0) as fh:
+        w = McapFileWriter(fh, 256 * 1024, "none", cache_window=window)
+        w.start()
+        cid = w.register_channel("/x", "cdr", 0)
+        for i in range(windows * 4):
+            data = rng.bytes(1 << 20)
+            w.add_message(cid, i, data, i)
+            sent.append(data)
+            if i % 4 == 3:
+                time.sleep(pause_s)
+        w.finish()
+    pagecache.drain()
+    return b"".join(sent)
+
+
+@pytest.mark.skipif(not hasattr(os, "posix_fadvise"), reason="no posix_fadvise here")
+def test_a_long_file_keeps_about_two_windows_in_the_page_cache(tmp_path):
+    """The writer asks the kernel to write out and drop what lies two windows behind
+    (pagecache.py): of 48 MB written with a 4 MB window, little stays cached; without
+    the window nearly all of it does. The file is whole either way."""
+    window = 4 << 20
+    kept = tmp_path / "kept.mcap"
+    write_long(kept, 0)
+    if resident_bytes(kept) < 40 << 20:
+        pytest.skip("this file system or memory does not keep written pages cached")
+    streamed = tmp_path / "streamed.mcap"
+    sent = write_long(streamed, window)
+    assert resident_bytes(streamed) <= 4 * window
+    with open(streamed, "rb") as fh:
+        got = b"".join(bytes(m.data) for _, _, m in
+                       make_reader(fh, validate_crcs=True).iter_messages())
+    assert got == sent
+
+
+def test_each_hint_writes_out_the_newest_window_and_drops_the_one_before(tmp_path,
+                                                                        monkeypatch):
+    """A hint is given each time a window more is written; hint k covers the file from
+    where hint k-1's newest window began to where the writing is: every byte is hinted
+    once to start its writeback and once more, a window later, to be dropped."""
+    from gear_vib_node.recording import pagecache
+
+    hints = []
+    monkeypatch.setattr(pagecache, "_hint", lambda fd, start, n: hints.append((start, n)))
+    ends = list(range(100, 10_000, 350))
+    with open(tmp_path / "x.bin", "wb", buffering=0) as fh:
+        s = pagecache.StreamedOut(fh.fileno(), 100, window=1000)
+        for end in ends:
+            s.advance(end)
+        pagecache.drain()
+    hinted = [100] + [start + n for start, n in hints]  # E_0 (the start), E_1, ...
+    # a hint once a window more is written, at the first end past it; the last one
+    # less than a window before the end
+    assert ends[-1] - hinted[-1] < 1000
+    assert all(e in ends for e in hinted)
+    assert all(1000 <= e2 - e1 < 1000 + 350 for e1, e2 in zip(hinted, hinted[1:],
+                                                             strict=False))
+    assert [start for start, _ in hints] == [100, *hinted[:-2]]
+
+
+def test_a_pipe_takes_no_hints(tmp_path):
+    from gear_vib_node.recording import pagecache
+
+    r, w = os.pipe()
+    try:
+        s = pagecache.StreamedOut(w, 0, window=16)
+        assert not s.enabled
+        s.advance(1 << 20)  # nothing to hint, nothing raised
+    finally:
+        os.close(r)
+        os.close(w)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork here")
+def test_a_forked_child_gives_its_own_hints(tmp_path):
+    """A child forked after the parent's hinting thread started (a worker pool) starts
+    one of its own: its hints reach the kernel, and waiting for them ends."""
+    from gear_vib_node.recording import pagecache
+
+    write_long(tmp_path / "parent.mcap", 1 << 20, windows=2, pause_s=0.0)  # thread up
+    pid = os.fork()
+    if pid == 0:  # the child: exit status 0 once its own hints are drained
+        code = 1
+        try:
+            write_long(tmp_path / "child.mcap", 1 << 20, windows=3, pause_s=0.0)
+            pagecache.drain()
+            code = 0
+        finally:
+            os._exit(code)
+    deadline = time.monotonic() + 30.0
+    while (done := os.waitpid(pid, os.WNOHANG))[0] == 0 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    if done[0] == 0:
+        os.kill(pid, 9)
+        os.waitpid(pid, 0)
+        pytest.fail("the forked child's hints never reached the kernel: it hung in drain")
+    assert os.WIFEXITED(done[1]) and os.WEXITSTATUS(done[1]) == 0
+    assert (tmp_path / "child.mcap").stat().st_size > 12 << 20

@@ -26,7 +26,8 @@ either). Everything else is written with mcap's own record classes: the header, 
 message indexes after each chunk, and a summary with schemas, channels, statistics,
 chunk and metadata indexes and summary offsets, its CRC in the footer. After each chunk
 the file is complete up to that chunk: a killed writer leaves every finished chunk
-readable (records are written to the file descriptor, with no buffer in between).
+readable (records are written to the file descriptor, with no buffer in between). What
+is written leaves the page cache about two windows behind (pagecache.StreamedOut).
 """
 
 from __future__ import annotations
@@ -52,6 +53,8 @@ from mcap.records import (
     SummaryOffset,
 )
 from zlib_ng.zlib_ng import crc32  # zlib's CRC-32, 3-4x as fast here (5.4 against 1.9 GB/s)
+
+from gear_vib_node.recording.pagecache import WINDOW_BYTES, StreamedOut
 
 MAGIC = b"\x89MCAP0\r\n"
 MCAP_COMPRESSION = {"zstd": "zstd", "lz4": "lz4", "none": ""}  # parameter -> MCAP's name
@@ -92,7 +95,8 @@ class McapFileWriter:
     descriptor). The subset of mcap.writer.Writer's interface the recorder uses."""
 
     def __init__(self, fh: IO[bytes], chunk_size: int, compression: str = "zstd",
-                 zstd_level: int = -5, min_saving: float = 0.0):
+                 zstd_level: int = -5, min_saving: float = 0.0,
+                 cache_window: int = WINDOW_BYTES):
         if compression not in MCAP_COMPRESSION:
             raise ValueError(f"compression {compression!r}; allowed: "
                              f"{', '.join(MCAP_COMPRESSION)}")
@@ -101,6 +105,7 @@ class McapFileWriter:
         fh.flush()
         self._fd = fh.fileno()
         self._offset = fh.tell()
+        self._cache = StreamedOut(self._fd, self._offset, cache_window)
         self.chunk_size = chunk_size
         self._name = MCAP_COMPRESSION[compression].encode()  # as the chunk records spell it
         self._compress = _compressor(compression, zstd_level)
@@ -183,7 +188,7 @@ class McapFileWriter:
                                  self._size, crc)
                 + struct.pack("<I", len(name)) + name + struct.pack("<Q", stored))
         start = self._offset
-        self._offset += _write_all(self._fd, [head, *body])
+        self._write([head, *body])
         index = ChunkIndex(
             message_start_time=self._chunk_start, message_end_time=self._chunk_end,
             chunk_start_offset=start, chunk_length=self._offset - start,
@@ -200,12 +205,17 @@ class McapFileWriter:
         self._chunk_indexes.append(index)
         self._reset_chunk()
 
+    def _write(self, pieces: list) -> None:
+        """Append ``pieces`` to the file, keeping the page cache to its window."""
+        self._offset += _write_all(self._fd, pieces)
+        self._cache.advance(self._offset)
+
     def _write_records(self, builder: RecordBuilder) -> int:
         """Write what ``builder`` holds at the current offset; returns where it began."""
         start = self._offset
         data = builder.end()
         if data:
-            self._offset += _write_all(self._fd, [data])
+            self._write([data])
         return start
 
     # ---- records outside chunks -------------------------------------------------------
@@ -213,7 +223,7 @@ class McapFileWriter:
         """The magic and the header."""
         builder = RecordBuilder()
         Header(profile=profile, library=library).write(builder)
-        self._offset += _write_all(self._fd, [MAGIC, builder.end()])
+        self._write([MAGIC, builder.end()])
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
         """A schema record in the data section; returns its id (1, 2, ...)."""
@@ -288,7 +298,7 @@ class McapFileWriter:
         footer = RecordBuilder()
         Footer(summary_start=summary_start, summary_offset_start=summary_offset_start,
                summary_crc=crc).write(footer)
-        self._offset += _write_all(self._fd, [data, footer.end(), MAGIC])
+        self._write([data, footer.end(), MAGIC])
 
 
 def _compressor(compression: str, zstd_level: int):

@@ -16,7 +16,8 @@
   sequential names ``<name>_<i>.mcap``;
 - every MCAP chunk goes to the OS as it completes (mcapfile.py: the messages' bytes by
   reference, with no copy through Python buffers), so a killed writer leaves every
-  completed chunk readable; a directory target also gets a rosbag2
+  completed chunk readable, and written pages leave the page cache a window behind
+  (pagecache.py); a directory target also gets a rosbag2
   ``metadata.yaml``, rewritten at every split, every METADATA_PERIOD_S while recording
   and at the end (``gear-vib recover DIR`` rewrites it from the files after a kill);
 - a free-disk guard: once less than ``min_free_bytes`` is left on the target's disk the
