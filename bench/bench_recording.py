@@ -15,6 +15,8 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
   default) against view.summary=false, and the optional waveforms and audio on top;
 - the summary's bytes per simulated minute in the file;
 - the recorder's CPU per chunk, per compression, beside the chunk's compute (alternating);
+- the kernel's CPU per chunk over a long file (some 2.5 GB), with the page-cache window
+  (recording/pagecache.py) and without it;
 - bytes per simulated minute per compression (offline recording of --seconds s, scaled);
 - the loader's speed in MB/s of file (median of 3 loads), and per compression.
 
@@ -266,6 +268,59 @@ def writer_cpu(tmp: Path, chunks: int = 40, repeats: int = 5) -> str:
             f"compute {1e3 * compute:.2f} ms")
 
 
+def long_write_kernel(tmp: Path, chunks: int = 3500, repeats: int = 2) -> str:
+    """The kernel's CPU per 0.05 s chunk (system time) over a long uncompressed file
+    (``chunks`` chunks of the default stream, some 2.5 GB), with the page-cache window
+    (pagecache.py) and without it, alternating, each on a synced disk: the writing
+    thread's over the whole file and over its last 1000 chunks (where a page cache grown
+    by GBs makes every write dearer), and the process's (the hinting thread's too)."""
+    import resource
+
+    from gear_vib_node.recording import pagecache
+    from gear_vib_node.recording.mcapfile import McapFileWriter
+    from gear_vib_node.streaming import StreamMessages
+
+    p, made, _ = default_chunks(40)
+    messages = StreamMessages(p, 0)
+    batches = [[bytes(m.data) for m in messages.chunk(c)] for c in made]
+    mb = sum(len(d) for d in batches[0]) / 1e6
+    kinds = {"window": pagecache.WINDOW_BYTES, "no window": 0}
+    costs: dict[str, list[tuple[float, float, float]]] = {k: [] for k in kinds}
+
+    def system_s() -> tuple[float, float]:
+        return (resource.getrusage(resource.RUSAGE_THREAD).ru_stime,
+                resource.getrusage(resource.RUSAGE_SELF).ru_stime)
+
+    for _ in range(repeats):
+        for key, window in kinds.items():
+            path = tmp / "long.mcap"
+            os.sync()
+            with open(path, "wb", buffering=0) as fh:
+                w = McapFileWriter(fh, 256 * 1024, "none", cache_window=window)
+                w.start()
+                ids = [w.register_channel(f"/{i}", "cdr", 0) for i in range(len(batches[0]))]
+                s0 = system_s()
+                for i in range(chunks):
+                    if i == chunks - 1000:
+                        s1 = system_s()
+                    for cid, data in zip(ids, batches[i % len(batches)], strict=False):
+                        w.add_message(cid, i * 50_000_000, data, i * 50_000_000)
+                w.finish()
+                pagecache.drain()
+                s2 = system_s()
+            costs[key].append(((s2[0] - s0[0]) / chunks, (s2[0] - s1[0]) / 1000,
+                               (s2[1] - s0[1]) / chunks))
+            path.unlink()
+
+    def ms(v: list[tuple[float, float, float]], i: int) -> float:
+        return 1e3 * statistics.median(c[i] for c in v)
+
+    out = [f"{key}: the writer {ms(v, 0):.2f} ms over the file, {ms(v, 1):.2f} ms over its "
+           f"last 1000 chunks; the process {ms(v, 2):.2f} ms" for key, v in costs.items()]
+    return (f"kernel CPU per chunk writing {chunks * mb / 1e3:.1f} GB uncompressed "
+            f"({mb:.2f} MB a chunk, median of {repeats} alternating): {'; '.join(out)}")
+
+
 def summary_bytes_per_minute(tmp: Path, seconds: float) -> float:
     """Bytes of the summary topic's messages per simulated minute, in a zstd file."""
     from mcap.reader import make_reader
@@ -342,6 +397,7 @@ def main() -> None:
               "per simulated minute of payload (before compression)")
         print(summary_cpu_share())
         print(writer_cpu(tmp))
+        print(long_write_kernel(tmp), flush=True)
         for key, (comp, saving) in FILE_KINDS.items():
             f = tmp / "size.mcap"
             offline_file(f, args.seconds, f"record.compression={comp}",
