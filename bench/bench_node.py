@@ -18,12 +18,14 @@ Usage: python bench/bench_node.py [--fast-s 20] [--paced-s 60]
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import socket
 import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -141,6 +143,28 @@ def start_node(ns: str, *sets: str, tree: Path | None = None) -> subprocess.Pope
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+@contextlib.contextmanager
+def probed_node(ns: str, *sets: str, tree: Path | None = None, every_topic: bool = False
+                ) -> Iterator[tuple[subprocess.Popen, Probe]]:
+    """The node (start_node) and a Probe of it; on leaving, however it is left (a probe
+    that fails to start included), the node is stopped (killed after 60 s: a recording
+    node finishes its file first) so that no node outlives the measurement."""
+    proc = start_node(ns, *sets, tree=tree)
+    probe = None
+    try:
+        probe = Probe(ns, every_topic)
+        yield proc, probe
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        if probe is not None:
+            probe.node.destroy_node()
+
+
 class Probe:
     """A subscriber to dte and /diagnostics; ``every_topic``: to every other topic the
     node publishes at the defaults too, as serialised bytes (no decoding: the cost of a
@@ -212,9 +236,8 @@ def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast",
     over the same window, by OS name, and ``waits`` the time each waited for a CPU
     (thread_wait_seconds); ``every_topic``: every topic is subscribed (Probe), so the node
     serialises and publishes them all; ``tree``: the checkout to run (start_node)."""
-    proc = start_node(ns, "realtime.factor=0", *sets, tree=tree)
-    probe = Probe(ns, every_topic)
-    try:
+    with probed_node(ns, "realtime.factor=0", *sets, tree=tree,
+                     every_topic=every_topic) as (proc, probe):
         probe.wait_first()
         probe.spin_for(2.0)  # past start-up
         n0 = len(probe.arrivals)
@@ -228,17 +251,11 @@ def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast",
                 out.update({name: (c - before.get(name, 0.0)) / simulated
                             for name, c in after.items()})
         return simulated / (seg[-1][0] - seg[0][0])
-    finally:
-        proc.terminate()
-        proc.wait(60)  # a recording node finishes its file first
-        probe.node.destroy_node()
 
 
 def node_paced(seconds: float) -> dict[str, float]:
     ns = "/bench_paced"
-    proc = start_node(ns, "realtime.factor=1")
-    probe = Probe(ns)
-    try:
+    with probed_node(ns, "realtime.factor=1") as (proc, probe):
         probe.wait_first()
         cpu0, wall0 = cpu_seconds(proc.pid), time.monotonic()
         n0 = len(probe.arrivals)
@@ -261,10 +278,6 @@ def node_paced(seconds: float) -> dict[str, float]:
             "cpu_percent": 100.0 * cpu,
             "chunks": int(seg.shape[0]),
         }
-    finally:
-        proc.terminate()
-        proc.wait(20)
-        probe.node.destroy_node()
 
 
 def main() -> None:

@@ -114,7 +114,11 @@ def main() -> int:
         cmd += ["--set", s]
     proc = subprocess.Popen([*cmd, "--ros-args", "-r", f"__ns:={ns}"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    diag = Probe(ns)
+    try:
+        diag = Probe(ns)
+    except BaseException:  # no node may outlive the soak
+        proc.kill()
+        raise
     print(f"soak: {args.duration_s:g} s, recording {what} into {out}; parameters "
           f"{' '.join(sets)}", flush=True)
     samples: list[tuple[float, int, float]] = []  # (wall since start, RSS kB, drift s)
