@@ -272,8 +272,12 @@ def long_write_kernel(tmp: Path, chunks: int = 3500, repeats: int = 2) -> str:
     """The kernel's CPU per 0.05 s chunk (system time) over a long uncompressed file
     (``chunks`` chunks of the default stream, some 2.5 GB), with the page-cache window
     (pagecache.py) and without it, alternating, each on a synced disk: the writing
-    thread's over the whole file and over its last 1000 chunks (where a page cache grown
-    by GBs makes every write dearer), and the process's (the hinting thread's too)."""
+    thread's over the whole file and over its last ``tail`` chunks (1000, or all: where a
+    page cache grown by GBs makes every write dearer), the process's (the hinting
+    thread's too), and the machine's until the file is on the disk (sync) and its pages
+    are freed (the file removed): the kernel's own threads too, whose writeback the
+    hinting thread starts with the window, and the freeing of the pages that a file
+    without it leaves cached (else reclaimed later, under memory pressure)."""
     import resource
 
     from gear_vib_node.recording import pagecache
@@ -284,12 +288,18 @@ def long_write_kernel(tmp: Path, chunks: int = 3500, repeats: int = 2) -> str:
     messages = StreamMessages(p, 0)
     batches = [[bytes(m.data) for m in messages.chunk(c)] for c in made]
     mb = sum(len(d) for d in batches[0]) / 1e6
+    tail = min(1000, chunks)
     kinds = {"window": pagecache.WINDOW_BYTES, "no window": 0}
-    costs: dict[str, list[tuple[float, float, float]]] = {k: [] for k in kinds}
+    costs: dict[str, list[tuple[float, ...]]] = {k: [] for k in kinds}
+    tick = os.sysconf("SC_CLK_TCK")
 
     def system_s() -> tuple[float, float]:
         return (resource.getrusage(resource.RUSAGE_THREAD).ru_stime,
                 resource.getrusage(resource.RUSAGE_SELF).ru_stime)
+
+    def machine_s() -> float:  # every CPU's system, irq and softirq time (/proc/stat)
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+        return sum(int(fields[k]) for k in (3, 6, 7)) / tick
 
     for _ in range(repeats):
         for key, window in kinds.items():
@@ -299,24 +309,26 @@ def long_write_kernel(tmp: Path, chunks: int = 3500, repeats: int = 2) -> str:
                 w = McapFileWriter(fh, 256 * 1024, "none", cache_window=window)
                 w.start()
                 ids = [w.register_channel(f"/{i}", "cdr", 0) for i in range(len(batches[0]))]
-                s0 = system_s()
+                s0, m0 = system_s(), machine_s()
                 for i in range(chunks):
-                    if i == chunks - 1000:
+                    if i == chunks - tail:
                         s1 = system_s()
                     for cid, data in zip(ids, batches[i % len(batches)], strict=False):
                         w.add_message(cid, i * 50_000_000, data, i * 50_000_000)
                 w.finish()
                 pagecache.drain()
                 s2 = system_s()
-            costs[key].append(((s2[0] - s0[0]) / chunks, (s2[0] - s1[0]) / 1000,
-                               (s2[1] - s0[1]) / chunks))
+            os.sync()
             path.unlink()
+            costs[key].append(((s2[0] - s0[0]) / chunks, (s2[0] - s1[0]) / tail,
+                               (s2[1] - s0[1]) / chunks, (machine_s() - m0) / chunks))
 
-    def ms(v: list[tuple[float, float, float]], i: int) -> float:
+    def ms(v: list[tuple[float, ...]], i: int) -> float:
         return 1e3 * statistics.median(c[i] for c in v)
 
     out = [f"{key}: the writer {ms(v, 0):.2f} ms over the file, {ms(v, 1):.2f} ms over its "
-           f"last 1000 chunks; the process {ms(v, 2):.2f} ms" for key, v in costs.items()]
+           f"last {tail} chunks; the process {ms(v, 2):.2f} ms; the machine {ms(v, 3):.2f} ms"
+           for key, v in costs.items()]
     return (f"kernel CPU per chunk writing {chunks * mb / 1e3:.1f} GB uncompressed "
             f"({mb:.2f} MB a chunk, median of {repeats} alternating): {'; '.join(out)}")
 
