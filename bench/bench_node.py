@@ -143,28 +143,6 @@ def start_node(ns: str, *sets: str, tree: Path | None = None) -> subprocess.Pope
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-@contextlib.contextmanager
-def probed_node(ns: str, *sets: str, tree: Path | None = None, every_topic: bool = False
-                ) -> Iterator[tuple[subprocess.Popen, Probe]]:
-    """The node (start_node) and a Probe of it; on leaving, however it is left (a probe
-    that fails to start included), the node is stopped (killed after 60 s: a recording
-    node finishes its file first) so that no node outlives the measurement."""
-    proc = start_node(ns, *sets, tree=tree)
-    probe = None
-    try:
-        probe = Probe(ns, every_topic)
-        yield proc, probe
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(60)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        if probe is not None:
-            probe.node.destroy_node()
-
-
 class Probe:
     """A subscriber to dte and /diagnostics; ``every_topic``: to every other topic the
     node publishes at the defaults too, as serialised bytes (no decoding: the cost of a
@@ -224,6 +202,28 @@ class Probe:
             self.rclpy.spin_once(self.node, timeout_sec=0.05)
         if not self.arrivals:
             raise RuntimeError("no dte message from the node")
+
+
+@contextlib.contextmanager
+def probed_node(ns: str, *sets: str, tree: Path | None = None, every_topic: bool = False
+                ) -> Iterator[tuple[subprocess.Popen, Probe]]:
+    """The node (start_node) and a Probe of it; on leaving, however it is left (a probe
+    that fails to start included), the node is stopped (killed after 60 s: a recording
+    node finishes its file first) so that no node outlives the measurement."""
+    proc = start_node(ns, *sets, tree=tree)
+    probe = None
+    try:
+        probe = Probe(ns, every_topic)
+        yield proc, probe
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        if probe is not None:
+            probe.node.destroy_node()
 
 
 def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast",
