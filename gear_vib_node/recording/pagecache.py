@@ -4,9 +4,13 @@ A recording writes 10-15 MB per simulated second, GBs per minute at factor 0, an
 none of it back. Left to the kernel, every written page stays cached until memory runs
 short: the cache grows by the recording's size, evicting what other programs had cached,
 and every write needs fresh pages. On this project's 2-core VM, writing 2.6 GB in 0.73 MB
-chunks took the writing thread 0.80 ms of kernel CPU a chunk over the file and 1.13 ms
-over its last 1000 chunks; with the window, 0.15 and 0.14 ms, and 0.21 ms for the whole
-process, the hinting thread's included (bench/bench_recording.py, long_write_kernel).
+chunks took the writing thread 0.38-0.80 ms of kernel CPU a chunk over the file and
+0.97-1.13 ms over its last 1000 chunks; with the window, 0.14-0.15 and 0.13-0.14 ms, and
+0.21 ms for the whole process, the hinting thread's included. Counting every CPU's kernel
+time until the file is on the disk and its pages freed: 0.22 against 0.47 ms a chunk,
+and 0.20 against 0.23 ms for a file of 0.2 GB (bench/bench_recording.py,
+long_write_kernel). The node recording at factor 0 ran at 34.4x real time against
+19.0x without the window (bench_recording.py --baseline f5e63ae, 3 alternating rounds).
 
 ``StreamedOut`` keeps the file's cached pages to about two windows: after every
 ``WINDOW_BYTES`` written it asks the kernel (POSIX_FADV_DONTNEED: on Linux this starts
