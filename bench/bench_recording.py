@@ -39,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_node import node_rtf_factor0, require_loopback_only  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-THREADS = ("gvn-compute", "gvn-publish", "gvn-recorder")
+THREADS = ("gvn-compute", "gvn-publish", "gvn-recorder", "gvn-pagecache")
 # the recordings compared with the node not recording: name -> (record.compression,
 # record.compress_min_saving); the first is the default
 RECORDINGS = {"zstd": ("zstd", 0.1), "zstd everywhere": ("zstd", 0.0), "none": ("none", 0.1)}

@@ -14,7 +14,8 @@ PR_SET_NAME = 15  # prctl option (linux/prctl.h): the calling thread's name
 MAX_NAME_BYTES = 15  # the kernel keeps 16 bytes, the terminating zero included
 
 # the names of the threads that step the model (the node's and an offline run's) and that
-# publish; the recorder's is recording.writer.RECORDER_THREAD
+# publish; the recorder's is recording.writer.RECORDER_THREAD, the page-cache hinter's
+# recording.pagecache.HINT_THREAD
 COMPUTE_THREAD = "gvn-compute"
 PUBLISH_THREAD = "gvn-publish"
 
