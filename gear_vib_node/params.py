@@ -628,13 +628,15 @@ SCHEMA: dict[str, Param] = {
         _p("record.compression", "str", "zstd", "-", "MCAP chunk compression.",
            choices=COMPRESSION_NAMES),
         _p("record.zstd_level", "int", -5, "-",
-           "zstd level. Simulated doubles compress little (1.3x against none at -5 with "
-           "the default topics), and the fastest level costs the node least CPU.",
+           "zstd level. Simulated doubles compress little (1.25x against none at -5 with "
+           "the default topics), and the fastest level costs the node least CPU. Below "
+           "1, zstd's hash table is cut to 1024 entries, which stay in the CPU cache: at "
+           "-5 the recorder takes 18 % less CPU for files 2.5 % larger.",
            lo=-7, hi=22),
         _p("record.compress_min_saving", "float", 0.1, "-",
            "Compress where it pays: a topic whose messages the compression shrinks by less "
            "than this fraction of their bytes is recorded in uncompressed chunks (a trial "
-           "on one message in 64 decides). Compressing costs about 1.2 ms of CPU per MB; "
+           "on one message in 64 decides). Compressing costs 0.6-1.2 ms of CPU per MB; "
            "the DTE, accelerations and spectrum save 7 % of theirs. 0 compresses every "
            "chunk.", lo=0.0, hi=1.0),
         _p("record.chunk_size", "int", 256 * 1024, "bytes",

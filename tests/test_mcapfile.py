@@ -230,6 +230,26 @@ def test_compression_goes_where_it_pays(tmp_path):
             "zstd"}
 
 
+def test_the_fast_levels_use_a_small_hash_table_and_the_others_zstd_own():
+    """At the fast levels the frames are zstd's for a 2^FAST_HASH_LOG table: ordinary
+    frames, decoded by any reader; at level 1 and above, byte for byte zstd's own."""
+    import zstandard
+
+    # doubles like the tachometer's: time beside a two-level signal
+    t = np.arange(40000) / 51200.0
+    data = np.column_stack([t, 5.0 * (np.sin(2 * np.pi * 600 * t) > 0)]).tobytes()
+    for level in (-7, -5, -1):
+        small = zstandard.ZstdCompressionParameters.from_level(
+            level, hash_log=mcapfile.FAST_HASH_LOG)
+        frame = mcapfile._compressor("zstd", level)(data)
+        assert frame == zstandard.ZstdCompressor(compression_params=small).compress(data)
+        assert frame != zstandard.ZstdCompressor(level=level).compress(data)
+        assert zstandard.ZstdDecompressor().decompress(frame) == data
+    for level in (1, 3, 19):
+        assert mcapfile._compressor("zstd", level)(data) == zstandard.ZstdCompressor(
+            level=level).compress(data)
+
+
 def test_a_saving_outside_0_to_1_is_refused(tmp_path):
     with open(tmp_path / "x.mcap", "wb") as fh, pytest.raises(ValueError, match="min_saving"):
         McapFileWriter(fh, 1024, "zstd", min_saving=1.5)

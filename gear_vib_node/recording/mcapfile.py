@@ -14,8 +14,9 @@ a list of pieces (record headers and the messages' own bytes objects):
 
 Compression goes where it pays (``min_saving``): simulated doubles compress unevenly (at
 zstd -5 the tachometer's levels by 7x, the mesh forces by 1.5x, the DTE, accelerations
-and spectrum by 1.07-1.08x), and compressing costs about 1.2 ms of CPU per MB whatever
-it saves. A trial compression of one message in TRIAL_EVERY of each channel tells
+and spectrum by 1.07-1.08x), and compressing costs 0.6-1.2 ms of CPU per MB (by host)
+whatever it saves; at the fast levels zstd's hash table is cut to stay in the CPU cache
+(FAST_HASH_LOG). A trial compression of one message in TRIAL_EVERY of each channel tells
 whether the channel saves at least ``min_saving`` of its bytes; the messages of those
 that do not go into uncompressed chunks (a chunk holds one kind or the other, and the
 recorder adds a batch's compressed kind first so that chunks stay in time order).
@@ -70,6 +71,9 @@ _IOV_MAX = 1024  # pieces per writev (Linux's limit)
 # 1/64 of compressing the channel, and a channel whose content changes (a fault, a
 # speed change) is judged afresh within 64 messages (3.2 s of samples at the defaults)
 TRIAL_EVERY = 64
+# log2 of the entries of zstd's hash table at its fast levels: 2^10 (4 KiB) stay in the
+# L1 cache beside the data being compressed, where zstd's own 2^13 (32 KiB) fill it
+FAST_HASH_LOG = 10
 
 
 def _write_all(fd: int, pieces: list) -> int:
@@ -302,11 +306,18 @@ class McapFileWriter:
 
 
 def _compressor(compression: str, zstd_level: int):
-    """bytes -> compressed bytes for a chunk, or None for uncompressed chunks."""
+    """bytes -> compressed bytes for a chunk, or None for uncompressed chunks.
+
+    At zstd's fast levels (below 1) the match finder's hash table has at most
+    2^FAST_HASH_LOG entries; the frames are ordinary zstd, which every reader decodes."""
     if compression == "zstd":
         import zstandard
 
-        return zstandard.ZstdCompressor(level=zstd_level).compress
+        cp = zstandard.ZstdCompressionParameters.from_level(zstd_level)
+        if zstd_level < 1 and cp.hash_log > FAST_HASH_LOG:
+            cp = zstandard.ZstdCompressionParameters.from_level(zstd_level,
+                                                                hash_log=FAST_HASH_LOG)
+        return zstandard.ZstdCompressor(compression_params=cp).compress
     if compression == "lz4":
         import lz4.frame
 
