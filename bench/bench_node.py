@@ -3,6 +3,8 @@
 Run inside a loopback-only network namespace (``make bench`` does). Prints, in one run:
 - the bare solver's real-time factor (same chunking as the node, in this process);
 - what a second busy thread leaves of it (two solvers at once, in two threads);
+- the compute thread's CPU per chunk alone and beside a thread making the messages, as
+  the node's two threads do, without ROS;
 - the node's throughput at factor 0 (simulated s per wall s, from the time column a real
   subscriber in this process receives) and its ratio to the bare solver, with a
   subscriber to dte alone (the node serialises only what is taken) and to every topic;
@@ -90,6 +92,54 @@ def parallel_share(seconds: float = 4.0) -> float:
             t.join()
         shares.append(statistics.mean(both) / alone[0])
     return statistics.median(shares)
+
+
+def beside_messages(chunks: int = 400) -> tuple[float, float, float]:
+    """The node's two threads without ROS, in this process: (the compute thread's CPU per
+    0.05 s chunk alone, the same beside a second thread making each chunk's messages as
+    the node's publish thread does with a subscriber to dte alone, that thread's CPU per
+    chunk), in s. What the compute thread loses here is lost to the two threads running
+    at once on this machine, not to DDS or the subscriber."""
+    import queue
+    import threading
+
+    from gear_vib_node.params import Params
+    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.streaming import StreamMessages
+
+    p = Params.resolve()
+    n = p.samples_per_chunk
+    out: dict[str, float] = {}
+
+    def compute(sim: Simulation, q: queue.Queue | None, key: str) -> None:
+        t0 = time.thread_time()
+        for _ in range(chunks):
+            chunk = sim.run_samples(n)
+            if q is not None:
+                q.put(chunk)
+        out[key] = (time.thread_time() - t0) / chunks
+        if q is not None:
+            q.put(None)
+
+    def publish(q: queue.Queue) -> None:
+        messages = StreamMessages(p, 0)
+        t0 = time.thread_time()
+        while (chunk := q.get()) is not None:
+            messages.chunk(chunk, lambda topic: topic == "dte")
+        out["publish"] = (time.thread_time() - t0) / chunks
+
+    sims = [Simulation(p) for _ in range(2)]
+    for sim in sims:
+        sim.run_samples(4 * n)  # past the first chunks' start-up
+    compute(sims[0], None, "alone")
+    q: queue.Queue = queue.Queue(2)  # the node's queue_chunks
+    both = [threading.Thread(target=compute, args=(sims[1], q, "beside")),
+            threading.Thread(target=publish, args=(q,))]
+    for t in both:
+        t.start()
+    for t in both:
+        t.join()
+    return out["alone"], out["beside"], out["publish"]
 
 
 def stat_cpu_seconds(stat: str) -> float:
@@ -297,6 +347,10 @@ def main() -> None:
         print(f"bare solver real-time factor (median of 3 x 10 s): {bare:.1f}x")
         print(f"two solvers at once, in two threads: each at {100 * share:.0f} % of one "
               f"alone (the ceiling of computing beside publishing on this machine)")
+        alone, beside, publish = beside_messages()
+        print(f"without ROS, the compute thread's CPU per chunk: {1e3 * alone:.3f} ms alone, "
+              f"{1e3 * beside:.3f} ms beside a thread making the chunks' messages (that "
+              f"thread {1e3 * publish:.3f} ms a chunk)")
         for every, who in ((False, "a subscriber to dte"),
                            (True, "a subscriber to every topic (dte decoded, the rest "
                                   "as bytes)")):
