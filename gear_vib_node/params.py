@@ -629,9 +629,9 @@ SCHEMA: dict[str, Param] = {
            choices=COMPRESSION_NAMES),
         _p("record.zstd_level", "int", -5, "-",
            "zstd level. Simulated doubles compress little (1.25x against none at -5 with "
-           "the default topics), and the fastest level costs the node least CPU. Below "
-           "1, zstd's hash table is cut to 1024 entries, which stay in the CPU cache: at "
-           "-5 the recorder takes 18 % less CPU for files 2.5 % larger.",
+           "the default topics), and the fastest level costs the node least CPU. At the "
+           "negative levels zstd's hash table is cut to 1024 entries, which stay in the CPU "
+           "cache: at -5 the recorder takes 18 % less CPU for files 2.5 % larger.",
            lo=-7, hi=22),
         _p("record.compress_min_saving", "float", 0.1, "-",
            "Compress where it pays: a topic whose messages the compression shrinks by less "

@@ -231,8 +231,9 @@ def test_compression_goes_where_it_pays(tmp_path):
 
 
 def test_the_fast_levels_use_a_small_hash_table_and_the_others_zstd_own():
-    """At the fast levels the frames are zstd's for a 2^FAST_HASH_LOG table: ordinary
-    frames, decoded by any reader; at level 1 and above, byte for byte zstd's own."""
+    """At the fast (negative) levels the frames are zstd's for a 2^FAST_HASH_LOG table:
+    ordinary frames, decoded by any reader; at level 0 (zstd's default) and above, byte
+    for byte zstd's own."""
     import zstandard
 
     # doubles like the tachometer's: time beside a two-level signal
@@ -245,7 +246,7 @@ def test_the_fast_levels_use_a_small_hash_table_and_the_others_zstd_own():
         assert frame == zstandard.ZstdCompressor(compression_params=small).compress(data)
         assert frame != zstandard.ZstdCompressor(level=level).compress(data)
         assert zstandard.ZstdDecompressor().decompress(frame) == data
-    for level in (1, 3, 19):
+    for level in (0, 1, 3, 19):
         assert mcapfile._compressor("zstd", level)(data) == zstandard.ZstdCompressor(
             level=level).compress(data)
 

@@ -71,8 +71,9 @@ _IOV_MAX = 1024  # pieces per writev (Linux's limit)
 # 1/64 of compressing the channel, and a channel whose content changes (a fault, a
 # speed change) is judged afresh within 64 messages (3.2 s of samples at the defaults)
 TRIAL_EVERY = 64
-# log2 of the entries of zstd's hash table at its fast levels: 2^10 (4 KiB) stay in the
-# L1 cache beside the data being compressed, where zstd's own 2^13 (32 KiB) fill it
+# log2 of the entries of zstd's hash table at its fast (negative) levels: 2^10 (4 KiB)
+# stay in the L1 cache beside the data being compressed, where zstd's own 2^13 (32 KiB)
+# fill it
 FAST_HASH_LOG = 10
 
 
@@ -308,13 +309,14 @@ class McapFileWriter:
 def _compressor(compression: str, zstd_level: int):
     """bytes -> compressed bytes for a chunk, or None for uncompressed chunks.
 
-    At zstd's fast levels (below 1) the match finder's hash table has at most
-    2^FAST_HASH_LOG entries; the frames are ordinary zstd, which every reader decodes."""
+    At zstd's fast (negative) levels the match finder's hash table has at most
+    2^FAST_HASH_LOG entries; the frames are ordinary zstd, which every reader decodes.
+    Level 0 is zstd's default level (3), and keeps its parameters as the others do."""
     if compression == "zstd":
         import zstandard
 
         cp = zstandard.ZstdCompressionParameters.from_level(zstd_level)
-        if zstd_level < 1 and cp.hash_log > FAST_HASH_LOG:
+        if zstd_level < 0 and cp.hash_log > FAST_HASH_LOG:
             cp = zstandard.ZstdCompressionParameters.from_level(zstd_level,
                                                                 hash_log=FAST_HASH_LOG)
         return zstandard.ZstdCompressor(compression_params=cp).compress
