@@ -3,8 +3,8 @@
 Run inside a loopback-only network namespace (``make bench`` does). Prints, in one run:
 - the bare solver's real-time factor (same chunking as the node, in this process);
 - what a second busy thread leaves of it (two solvers at once, in two threads);
-- the compute thread's CPU per chunk alone and beside a thread making the messages, as
-  the node's two threads do, without ROS;
+- the compute thread's CPU per chunk alone, beside a thread making the messages (as the
+  node's two threads do, without ROS) and beside one reading private arrays instead;
 - the node's throughput at factor 0 (simulated s per wall s, from the time column a real
   subscriber in this process receives) and its ratio to the bare solver, with a
   subscriber to dte alone (the node serialises only what is taken) and to every topic;
@@ -94,12 +94,15 @@ def parallel_share(seconds: float = 4.0) -> float:
     return statistics.median(shares)
 
 
-def beside_messages(chunks: int = 400) -> tuple[float, float, float]:
-    """The node's two threads without ROS, in this process: (the compute thread's CPU per
-    0.05 s chunk alone, the same beside a second thread making each chunk's messages as
-    the node's publish thread does with a subscriber to dte alone, that thread's CPU per
-    chunk), in s. What the compute thread loses here is lost to the two threads running
-    at once on this machine, not to DDS or the subscriber."""
+def beside_messages(chunks: int = 400) -> dict[str, float]:
+    """The node's two threads without ROS, in this process: the compute thread's CPU per
+    0.05 s chunk (s) ``alone``; ``beside`` a second thread making each chunk's messages
+    as the node's publish thread does with a subscriber to dte alone (that thread's CPU
+    per chunk: ``publish``); and beside a thread that reads, as often, ``private``
+    arrays of a chunk's size instead of the chunk's own. What the compute thread loses
+    here is lost to the two threads running at once, not to DDS or the subscriber; what
+    it loses beside the messages and not beside the private reads is its writing into
+    memory the other thread has read (the chunks' arrays, reused by the allocator)."""
     import queue
     import threading
 
@@ -128,18 +131,27 @@ def beside_messages(chunks: int = 400) -> tuple[float, float, float]:
             messages.chunk(chunk, lambda topic: topic == "dte")
         out["publish"] = (time.thread_time() - t0) / chunks
 
-    sims = [Simulation(p) for _ in range(2)]
+    def read_private(q: queue.Queue, arrays: tuple[np.ndarray, ...]) -> None:
+        while q.get() is not None:
+            for a in arrays:  # each read in full, as the messages read most of a chunk
+                a.sum()
+
+    sims = [Simulation(p) for _ in range(3)]
     for sim in sims:
         sim.run_samples(4 * n)  # past the first chunks' start-up
     compute(sims[0], None, "alone")
-    q: queue.Queue = queue.Queue(2)  # the node's queue_chunks
-    both = [threading.Thread(target=compute, args=(sims[1], q, "beside")),
-            threading.Thread(target=publish, args=(q,))]
-    for t in both:
-        t.start()
-    for t in both:
-        t.join()
-    return out["alone"], out["beside"], out["publish"]
+    first = sims[2].run_samples(n)
+    private = (first.values.copy(), first.states.copy())
+    for sim, key, other, args in ((sims[1], "beside", publish, ()),
+                                  (sims[2], "private", read_private, (private,))):
+        q: queue.Queue = queue.Queue(2)  # the node's queue_chunks
+        both = [threading.Thread(target=compute, args=(sim, q, key)),
+                threading.Thread(target=other, args=(q, *args))]
+        for t in both:
+            t.start()
+        for t in both:
+            t.join()
+    return out
 
 
 def stat_cpu_seconds(stat: str) -> float:
@@ -347,10 +359,11 @@ def main() -> None:
         print(f"bare solver real-time factor (median of 3 x 10 s): {bare:.1f}x")
         print(f"two solvers at once, in two threads: each at {100 * share:.0f} % of one "
               f"alone (the ceiling of computing beside publishing on this machine)")
-        alone, beside, publish = beside_messages()
-        print(f"without ROS, the compute thread's CPU per chunk: {1e3 * alone:.3f} ms alone, "
-              f"{1e3 * beside:.3f} ms beside a thread making the chunks' messages (that "
-              f"thread {1e3 * publish:.3f} ms a chunk)")
+        b = beside_messages()
+        print(f"without ROS, the compute thread's CPU per chunk: {1e3 * b['alone']:.3f} ms "
+              f"alone, {1e3 * b['beside']:.3f} ms beside a thread making the chunks' "
+              f"messages (that thread {1e3 * b['publish']:.3f} ms a chunk), "
+              f"{1e3 * b['private']:.3f} ms beside one reading private arrays instead")
         for every, who in ((False, "a subscriber to dte"),
                            (True, "a subscriber to every topic (dte decoded, the rest "
                                   "as bytes)")):
