@@ -101,8 +101,9 @@ def beside_messages(chunks: int = 400) -> dict[str, float]:
     per chunk: ``publish``); and beside a thread that reads, as often, ``private``
     arrays of a chunk's size instead of the chunk's own. What the compute thread loses
     here is lost to the two threads running at once, not to DDS or the subscriber; what
-    it loses beside the messages and not beside the private reads is its writing into
-    memory the other thread has read (the chunks' arrays, reused by the allocator)."""
+    it loses beside the messages and not beside the private reads is lost to the two
+    threads sharing the chunks' memory (which of the writes and reads across the cores
+    costs it, this host's lack of hardware counters did not let us tell)."""
     import queue
     import threading
 
