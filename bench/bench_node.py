@@ -6,15 +6,18 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
 - the compute thread's CPU per chunk alone, beside a thread making the messages (as the
   node's two threads do, without ROS) and beside one reading private arrays instead;
 - the node's throughput at factor 0 (simulated s per wall s, from the time column a real
-  subscriber in this process receives) and its ratio to the bare solver, with a
-  subscriber to dte alone (the node serialises only what is taken) and to every topic;
-  each with the CPU that the node's busiest threads take per simulated second (by OS
-  name: gvn-compute, gvn-publish, ...) beside the bare solver's;
+  subscriber in this process receives) and its ratio to the bare solver's: with a
+  subscriber to dte alone (the node serialises only what is taken), in ``--rounds``
+  windows of ``--window-s`` alternating with the bare solver's (node_share: the median
+  ratio and its quartiles), and with a subscriber to every topic (one run of
+  ``--fast-s``); each with the CPU that the node's busiest threads take per simulated
+  second (by OS name: gvn-compute, gvn-publish, ...) beside the bare solver's;
 - at factor 1 over ``--paced-s`` seconds: publication jitter p50/p99 (the node's own
   lateness against its deadlines, from /diagnostics), the lateness of message arrival at
   the subscriber, the node's CPU use (from /proc), and overruns.
 
-Usage: python bench/bench_node.py [--fast-s 20] [--paced-s 60]
+Usage: python bench/bench_node.py [--fast-s 20] [--paced-s 60] [--rounds 12]
+                                  [--window-s 3]
 """
 
 from __future__ import annotations
@@ -140,6 +143,9 @@ def beside_messages(chunks: int = 400) -> dict[str, float]:
     sims = [Simulation(p) for _ in range(3)]
     for sim in sims:
         sim.run_samples(4 * n)  # past the first chunks' start-up
+    # the messages' compiled kernels loaded (compiled, on a fresh checkout) before any
+    # timing: compiling beside the compute thread once cost it 0.4 ms a chunk here
+    StreamMessages(p, 0).chunk(sims[1].run_samples(n))
     compute(sims[0], None, "alone")
     first = sims[2].run_samples(n)
     private = (first.values.copy(), first.states.copy())
@@ -254,6 +260,23 @@ class Probe:
             qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
             self.node.create_subscription(array_type, f"{ns}/{name}", on_raw, qos, raw=True)
 
+    def set_factor(self, ns: str, factor: float, timeout: float = 10.0) -> None:
+        """Set the node's live ``realtime.factor`` (its parameter service)."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = self.node.create_client(SetParameters, f"{ns}/gear_vib_node/set_parameters")
+        try:
+            if not client.wait_for_service(timeout_sec=timeout):
+                raise RuntimeError("the node's parameter service did not appear")
+            msg = Parameter("realtime.factor", value=float(factor)).to_parameter_msg()
+            future = client.call_async(SetParameters.Request(parameters=[msg]))
+            self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout)
+            if not future.done() or not future.result().results[0].successful:
+                raise RuntimeError(f"realtime.factor={factor} was not set")
+        finally:
+            self.node.destroy_client(client)
+
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
@@ -316,6 +339,63 @@ def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast",
         return simulated / (seg[-1][0] - seg[0][0])
 
 
+PAUSE_FACTOR = 0.2  # a chunk every 0.25 s: the node idles, and resumes within 0.75 s
+
+
+def node_share(rounds: int, window_s: float, *sets: str, ns: str = "/bench_share",
+               tree: Path | None = None) -> dict[str, object]:
+    """The node's throughput at factor 0 (subscriber to dte; these --set options; the
+    checkout ``tree``, else this one) against the bare solver's (this checkout's),
+    alternating in windows of ``window_s`` wall s: the bare solver in this process while
+    the node idles (``realtime.factor`` set to PAUSE_FACTOR), then the node at factor 0,
+    ``rounds`` times, and the bare solver once more. This host's speed wanders by a
+    third and more over seconds, so one node run against one bare run says little;
+    each node window is taken against the mean of the bare windows either side of it.
+
+    Returns ``ratios`` (one per node window), ``node`` and ``bare`` (their real-time
+    factors) and ``threads``: the node's CPU per simulated s over its windows, by thread."""
+    from gear_vib_node.params import Params
+    from gear_vib_node.simulation import Simulation
+
+    sim = Simulation(Params.resolve())
+    sim.run_for(0.05)
+
+    def bare() -> float:
+        t0 = time.perf_counter()
+        for _ in range(int(round(window_s / 0.05))):
+            sim.run_for(0.05)
+        return window_s / (time.perf_counter() - t0)
+
+    nodes, bares = [], []
+    cpu: dict[str, float] = {}
+    simulated_total = 0.0
+    with probed_node(ns, "realtime.factor=0", *sets, tree=tree) as (proc, probe):
+        probe.wait_first()
+        probe.spin_for(2.0)  # past start-up
+        for _ in range(rounds):
+            probe.set_factor(ns, PAUSE_FACTOR)
+            probe.spin_for(1.0)  # the chunks in hand are out
+            bares.append(bare())
+            probe.set_factor(ns, 0.0)
+            probe.spin_for(1.0)  # the paced chunks queued are out
+            n0 = len(probe.arrivals)
+            before = thread_cpu_seconds(proc.pid)
+            probe.spin_for(window_s)
+            after = thread_cpu_seconds(proc.pid)
+            seg = probe.arrivals[n0:]
+            simulated = seg[-1][1] - seg[0][1]
+            nodes.append(simulated / (seg[-1][0] - seg[0][0]))
+            simulated_total += simulated
+            for name, c in after.items():
+                cpu[name] = cpu.get(name, 0.0) + c - before.get(name, 0.0)
+        probe.set_factor(ns, PAUSE_FACTOR)
+        probe.spin_for(1.0)
+        bares.append(bare())
+    ratios = [n / (0.5 * (bares[i] + bares[i + 1])) for i, n in enumerate(nodes)]
+    return {"ratios": ratios, "node": nodes, "bare": bares,
+            "threads": {name: c / simulated_total for name, c in cpu.items()}}
+
+
 def node_paced(seconds: float) -> dict[str, float]:
     ns = "/bench_paced"
     with probed_node(ns, "realtime.factor=1") as (proc, probe):
@@ -343,10 +423,22 @@ def node_paced(seconds: float) -> dict[str, float]:
         }
 
 
+def print_threads(threads: dict[str, float], rate: float, bare: float) -> None:
+    """The node's three busiest threads: CPU per simulated s (``threads``, s) and share
+    of a core at the node's ``rate``, beside the bare solver's at ``bare`` (x)."""
+    busiest = sorted(threads.items(), key=lambda kv: -kv[1])[:3]
+    print("  CPU per simulated s by thread: " + ", ".join(
+        f"{name} {1e3 * c:.1f} ms ({100 * c * rate:.0f} % of a core)"
+        for name, c in busiest) + f"; the bare solver {1e3 / bare:.1f} ms")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--fast-s", type=float, default=20.0, help="wall s at factor 0")
     ap.add_argument("--paced-s", type=float, default=60.0, help="wall s at factor 1")
+    ap.add_argument("--rounds", type=int, default=12,
+                    help="node windows at factor 0 alternating with the bare solver's")
+    ap.add_argument("--window-s", type=float, default=3.0, help="wall s per window")
     args = ap.parse_args()
     require_loopback_only("bench_node")
     import rclpy
@@ -365,17 +457,21 @@ def main() -> None:
               f"alone, {1e3 * b['beside']:.3f} ms beside a thread making the chunks' "
               f"messages (that thread {1e3 * b['publish']:.3f} ms a chunk), "
               f"{1e3 * b['private']:.3f} ms beside one reading private arrays instead")
-        for every, who in ((False, "a subscriber to dte"),
-                           (True, "a subscriber to every topic (dte decoded, the rest "
-                                  "as bytes)")):
-            threads: dict[str, float] = {}
-            fast = node_rtf_factor0(args.fast_s, threads=threads, every_topic=every)
-            print(f"node at factor 0, throughput seen by {who}: {fast:.1f}x "
-                  f"= {100 * fast / bare:.0f} % of the bare solver")
-            busiest = sorted(threads.items(), key=lambda kv: -kv[1])[:3]
-            print("  CPU per simulated s by thread: " + ", ".join(
-                f"{name} {1e3 * c:.1f} ms ({100 * c * fast:.0f} % of a core)"
-                for name, c in busiest) + f"; the bare solver {1e3 / bare:.1f} ms")
+        share = node_share(args.rounds, args.window_s)
+        fast, alone = statistics.median(share["node"]), statistics.median(share["bare"])
+        q1, med, q3 = statistics.quantiles(share["ratios"], n=4)
+        print(f"node at factor 0, throughput seen by a subscriber to dte, alternating "
+              f"{args.rounds} windows of {args.window_s:g} s with the bare solver's: "
+              f"median {100 * med:.0f} % [{100 * q1:.0f}-{100 * q3:.0f} %] of the bare "
+              f"solver (node {fast:.1f}x, bare {alone:.1f}x: medians); windows: "
+              + ", ".join(f"{100 * r:.0f}" for r in share["ratios"]) + " %")
+        print_threads(share["threads"], fast, alone)
+        threads: dict[str, float] = {}
+        fast = node_rtf_factor0(args.fast_s, threads=threads, every_topic=True)
+        print(f"node at factor 0, throughput seen by a subscriber to every topic (dte "
+              f"decoded, the rest as bytes), one run of {args.fast_s:g} s: {fast:.1f}x "
+              f"= {100 * fast / bare:.0f} % of the bare solver")
+        print_threads(threads, fast, bare)
         paced = node_paced(args.paced_s)
         print(f"node at factor 1 for {args.paced_s:g} s ({paced['chunks']} chunks): "
               f"publish jitter p50 {paced['jitter_p50_ms']:.2f} ms, p99 "
