@@ -8,6 +8,8 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
   threads beside the compute thread's chunk is what the second core has to carry; and
   the time each thread waited for a CPU per chunk (runnable, no core free: the work of
   all of them, the subscriber's and the kernel's is more than the cores hold);
+- the same loss from the node's windows at factor 0 alternating with the bare solver's,
+  without recording and recording at the defaults (bench_node.node_share, ``--rounds``);
 - with ``--baseline REV``: this tree against that commit's (a worktree), alternating:
   the publish thread's work per chunk outside the node (the messages, the recorder), and
   the recording node, with and without recording;
@@ -20,7 +22,8 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
 - bytes per simulated minute per compression (offline recording of --seconds s, scaled);
 - the loader's speed in MB/s of file (median of 3 loads), and per compression.
 
-Usage: python bench/bench_recording.py [--fast-s 15] [--seconds 10] [--baseline REV]
+Usage: python bench/bench_recording.py [--fast-s 15] [--seconds 10] [--rounds 8]
+                                       [--baseline REV]
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_node import node_rtf_factor0, require_loopback_only  # noqa: E402
+from bench_node import node_rtf_factor0, node_share, require_loopback_only  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 THREADS = ("gvn-compute", "gvn-publish", "gvn-recorder", "gvn-pagecache")
@@ -349,12 +352,36 @@ def summary_bytes_per_minute(tmp: Path, seconds: float) -> float:
     return n * len(one.data) / seconds * 60
 
 
+def shares_line(tmp: Path, rounds: int) -> str:
+    """The node's throughput at factor 0 against the bare solver's, without recording
+    and recording at the defaults, each in ``rounds`` windows of 3 s alternating with
+    the bare solver's (bench_node.node_share: this host's drifts cancel within a round,
+    where the runs above take them between rounds), and the loss they give."""
+    quartiles = {}
+    for key, sets in (("without recording", ()),
+                      ("recording (zstd, the defaults)",
+                       ("record.enabled=true", f"record.path={tmp / 'share'}"))):
+        os.sync()
+        try:
+            ratios = node_share(rounds, 3.0, *sets, ns="/bench_share")["ratios"]
+        finally:
+            shutil.rmtree(tmp / "share", ignore_errors=True)
+        quartiles[key] = statistics.quantiles(ratios, n=4)
+    (_, plain, _), (_, recording, _) = quartiles.values()
+    return (f"node at factor 0 against the bare solver, {rounds} alternating windows of 3 s "
+            "each: " + ", ".join(f"{100 * q[1]:.0f} % [{100 * q[0]:.0f}-{100 * q[2]:.0f}] "
+                                 f"{key}" for key, q in quartiles.items())
+            + f": loss {100 * (1 - recording / plain):.1f} %")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--fast-s", type=float, default=8.0, help="wall s per factor-0 run")
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated s for files")
     ap.add_argument("--pairs", type=int, default=3, help="with/without runs to alternate")
     ap.add_argument("--baseline", help="a commit to compare the recording node with")
+    ap.add_argument("--rounds", type=int, default=8,
+                    help="node windows alternating with the bare solver's (node_share)")
     args = ap.parse_args()
     if args.baseline:
         from bench_speed import baseline_worktree
@@ -400,6 +427,7 @@ def main() -> None:
             # subscriber's, and the kernel's writeback) is more than two cores hold
             print("  waiting for a CPU per chunk by thread, ms (run queue): " + "; ".join(
                 f"{key}: {thread_cpu_line(waited[key])}" for key in sets if waited[key][0]))
+            print(shares_line(tmp, args.rounds), flush=True)
             viewing_cost(tmp, args)
             if args.baseline:
                 print(against_baseline(args.baseline, tmp, args), flush=True)
