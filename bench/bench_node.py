@@ -440,6 +440,10 @@ def main() -> None:
                     help="node windows at factor 0 alternating with the bare solver's")
     ap.add_argument("--window-s", type=float, default=3.0, help="wall s per window")
     args = ap.parse_args()
+    if args.rounds < 2:
+        ap.error(f"--rounds {args.rounds}: at least 2 (the ratios' quartiles)")
+    if args.window_s < 0.5:
+        ap.error(f"--window-s {args.window_s:g}: at least 0.5 (s of wall time)")
     require_loopback_only("bench_node")
     import rclpy
 

@@ -383,6 +383,8 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=8,
                     help="node windows alternating with the bare solver's (node_share)")
     args = ap.parse_args()
+    if args.rounds < 2:
+        ap.error(f"--rounds {args.rounds}: at least 2 (the ratios' quartiles)")
     if args.baseline:
         from bench_speed import baseline_worktree
 
