@@ -7,17 +7,16 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
   node's two threads do, without ROS) and beside one reading private arrays instead;
 - the node's throughput at factor 0 (simulated s per wall s, from the time column a real
   subscriber in this process receives) and its ratio to the bare solver's: with a
-  subscriber to dte alone (the node serialises only what is taken), in ``--rounds``
-  windows of ``--window-s`` alternating with the bare solver's (node_share: the median
-  ratio and its quartiles), and with a subscriber to every topic (one run of
-  ``--fast-s``); each with the CPU that the node's busiest threads take per simulated
-  second (by OS name: gvn-compute, gvn-publish, ...) beside the bare solver's;
+  subscriber to dte alone (the node serialises only what is taken) and to every topic,
+  each in ``--rounds`` windows of ``--window-s`` alternating with the bare solver's
+  (node_share: the median ratio and its quartiles), with the CPU that the node's busiest
+  threads take per simulated second (by OS name: gvn-compute, gvn-publish, ...) beside
+  the bare solver's;
 - at factor 1 over ``--paced-s`` seconds: publication jitter p50/p99 (the node's own
   lateness against its deadlines, from /diagnostics), the lateness of message arrival at
   the subscriber, the node's CPU use (from /proc), and overruns.
 
-Usage: python bench/bench_node.py [--fast-s 20] [--paced-s 60] [--rounds 12]
-                                  [--window-s 3]
+Usage: python bench/bench_node.py [--paced-s 60] [--rounds 12] [--window-s 3]
 """
 
 from __future__ import annotations
@@ -343,9 +342,10 @@ PAUSE_FACTOR = 0.2  # a chunk every 0.25 s: the node idles, and resumes within 0
 
 
 def node_share(rounds: int, window_s: float, *sets: str, ns: str = "/bench_share",
-               tree: Path | None = None) -> dict[str, object]:
-    """The node's throughput at factor 0 (subscriber to dte; these --set options; the
-    checkout ``tree``, else this one) against the bare solver's (this checkout's),
+               tree: Path | None = None, every_topic: bool = False) -> dict[str, object]:
+    """The node's throughput at factor 0 (a subscriber to dte, or with ``every_topic`` to
+    every topic (Probe); these --set options; the checkout ``tree``, else this one)
+    against the bare solver's (this checkout's),
     alternating in windows of ``window_s`` wall s: the bare solver in this process while
     the node idles (``realtime.factor`` set to PAUSE_FACTOR), then the node at factor 0,
     ``rounds`` times, and the bare solver once more. This host's speed wanders by a
@@ -369,7 +369,8 @@ def node_share(rounds: int, window_s: float, *sets: str, ns: str = "/bench_share
     nodes, bares = [], []
     cpu: dict[str, float] = {}
     simulated_total = 0.0
-    with probed_node(ns, "realtime.factor=0", *sets, tree=tree) as (proc, probe):
+    with probed_node(ns, "realtime.factor=0", *sets, tree=tree,
+                     every_topic=every_topic) as (proc, probe):
         probe.wait_first()
         probe.spin_for(2.0)  # past start-up
         for _ in range(rounds):
@@ -434,7 +435,6 @@ def print_threads(threads: dict[str, float], rate: float, bare: float) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--fast-s", type=float, default=20.0, help="wall s at factor 0")
     ap.add_argument("--paced-s", type=float, default=60.0, help="wall s at factor 1")
     ap.add_argument("--rounds", type=int, default=12,
                     help="node windows at factor 0 alternating with the bare solver's")
@@ -461,21 +461,18 @@ def main() -> None:
               f"alone, {1e3 * b['beside']:.3f} ms beside a thread making the chunks' "
               f"messages (that thread {1e3 * b['publish']:.3f} ms a chunk), "
               f"{1e3 * b['private']:.3f} ms beside one reading private arrays instead")
-        share = node_share(args.rounds, args.window_s)
-        fast, alone = statistics.median(share["node"]), statistics.median(share["bare"])
-        q1, med, q3 = statistics.quantiles(share["ratios"], n=4)
-        print(f"node at factor 0, throughput seen by a subscriber to dte, alternating "
-              f"{args.rounds} windows of {args.window_s:g} s with the bare solver's: "
-              f"median {100 * med:.0f} % [{100 * q1:.0f}-{100 * q3:.0f} %] of the bare "
-              f"solver (node {fast:.1f}x, bare {alone:.1f}x: medians); windows: "
-              + ", ".join(f"{100 * r:.0f}" for r in share["ratios"]) + " %")
-        print_threads(share["threads"], fast, alone)
-        threads: dict[str, float] = {}
-        fast = node_rtf_factor0(args.fast_s, threads=threads, every_topic=True)
-        print(f"node at factor 0, throughput seen by a subscriber to every topic (dte "
-              f"decoded, the rest as bytes), one run of {args.fast_s:g} s: {fast:.1f}x "
-              f"= {100 * fast / bare:.0f} % of the bare solver")
-        print_threads(threads, fast, bare)
+        for every, who in ((False, "a subscriber to dte"),
+                           (True, "a subscriber to every topic (dte decoded, the rest "
+                                  "as bytes)")):
+            share = node_share(args.rounds, args.window_s, every_topic=every)
+            fast, alone = statistics.median(share["node"]), statistics.median(share["bare"])
+            q1, med, q3 = statistics.quantiles(share["ratios"], n=4)
+            print(f"node at factor 0, throughput seen by {who}, in {args.rounds} windows "
+                  f"of {args.window_s:g} s alternating with the bare solver's: median "
+                  f"{100 * med:.0f} % [{100 * q1:.0f}-{100 * q3:.0f} %] of the bare solver "
+                  f"(node {fast:.1f}x, bare {alone:.1f}x: medians); windows: "
+                  + ", ".join(f"{100 * r:.0f}" for r in share["ratios"]) + " %")
+            print_threads(share["threads"], fast, alone)
         paced = node_paced(args.paced_s)
         print(f"node at factor 1 for {args.paced_s:g} s ({paced['chunks']} chunks): "
               f"publish jitter p50 {paced['jitter_p50_ms']:.2f} ms, p99 "
