@@ -4,7 +4,8 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
 - the bare solver's real-time factor (same chunking as the node, in this process);
 - what a second busy thread leaves of it (two solvers at once, in two threads);
 - the compute thread's CPU per chunk alone, beside a thread making the messages (as the
-  node's two threads do, without ROS) and beside one reading private arrays instead;
+  node's two threads do, without ROS) and beside one reading private arrays instead
+  (the medians of 5 rounds of beside_messages);
 - the node's throughput at factor 0 (simulated s per wall s, from the time column a real
   subscriber in this process receives) and its ratio to the bare solver's: with a
   subscriber to dte alone (the node serialises only what is taken) and to every topic,
@@ -456,8 +457,12 @@ def main() -> None:
         print(f"bare solver real-time factor (median of 3 x 10 s): {bare:.1f}x")
         print(f"two solvers at once, in two threads: each at {100 * share:.0f} % of one "
               f"alone (the ceiling of computing beside publishing on this machine)")
-        b = beside_messages()
-        print(f"without ROS, the compute thread's CPU per chunk: {1e3 * b['alone']:.3f} ms "
+        # five rounds, the medians: one round's three parts take a second or two, and
+        # this host's speed wanders over seconds
+        rounds = [beside_messages() for _ in range(5)]
+        b = {key: statistics.median(r[key] for r in rounds) for key in rounds[0]}
+        print(f"without ROS, the compute thread's CPU per chunk (medians of 5 rounds): "
+              f"{1e3 * b['alone']:.3f} ms "
               f"alone, {1e3 * b['beside']:.3f} ms beside a thread making the chunks' "
               f"messages (that thread {1e3 * b['publish']:.3f} ms a chunk), "
               f"{1e3 * b['private']:.3f} ms beside one reading private arrays instead")
