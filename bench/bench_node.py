@@ -475,7 +475,8 @@ def main() -> None:
             print(f"node at factor 0, throughput seen by {who}, in {args.rounds} windows "
                   f"of {args.window_s:g} s alternating with the bare solver's: median "
                   f"{100 * med:.0f} % [{100 * q1:.0f}-{100 * q3:.0f} %] of the bare solver "
-                  f"(node {fast:.1f}x, bare {alone:.1f}x: medians); windows: "
+                  f"(node {fast:.1f}x, bare {alone:.1f}x: medians; the bare windows "
+                  f"{min(share['bare']):.1f}-{max(share['bare']):.1f}x); windows: "
                   + ", ".join(f"{100 * r:.0f}" for r in share["ratios"]) + " %")
             print_threads(share["threads"], fast, alone)
         paced = node_paced(args.paced_s)
