@@ -10,7 +10,8 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
   subscriber in this process receives) and its ratio to the bare solver's: with a
   subscriber to dte alone (the node serialises only what is taken) and to every topic,
   each in ``--rounds`` windows of ``--window-s`` alternating with the bare solver's
-  (node_share: the median ratio and its quartiles), with the CPU that the node's busiest
+  (node_share: the rates over all windows, and the windows' ratios' median and
+  quartiles), with the CPU that the node's busiest
   threads take per simulated second (by OS name: gvn-compute, gvn-publish, ...) beside
   the bare solver's;
 - at factor 1 over ``--paced-s`` seconds: publication jitter p50/p99 (the node's own
@@ -346,30 +347,39 @@ def node_share(rounds: int, window_s: float, *sets: str, ns: str = "/bench_share
                tree: Path | None = None, every_topic: bool = False) -> dict[str, object]:
     """The node's throughput at factor 0 (a subscriber to dte, or with ``every_topic`` to
     every topic (Probe); these --set options; the checkout ``tree``, else this one)
-    against the bare solver's (this checkout's),
-    alternating in windows of ``window_s`` wall s: the bare solver in this process while
-    the node idles (``realtime.factor`` set to PAUSE_FACTOR), then the node at factor 0,
-    ``rounds`` times, and the bare solver once more. This host's speed wanders by a
-    third and more over seconds, so one node run against one bare run says little;
-    each node window is taken against the mean of the bare windows either side of it.
+    against the bare solver's (this checkout's), in windows of ``window_s`` wall s
+    alternating: the bare solver in this process while the node idles
+    (``realtime.factor`` set to PAUSE_FACTOR), then the node at factor 0, ``rounds``
+    times, and the bare solver once more. This host's speed wanders by a third and more
+    over seconds, so one node run against one bare run says little.
 
-    Returns ``ratios`` (one per node window), ``node`` and ``bare`` (their real-time
-    factors) and ``threads``: the node's CPU per simulated s over its windows, by thread."""
+    Returns ``share``: the node's rate over all its windows (``node_rate``: simulated s
+    over wall s) against the bare solver's over all its own (``bare_rate``), the figure
+    to quote: both sides are averaged over the same wandering, window for window.
+    ``ratios``: each node window
+    against the mean of the bare windows either side, for the spread (their median
+    leans high, by 2-5 % in a test of bare windows against bare windows: a window beside
+    one of the host's slow dips gains). ``node`` and ``bare``: the windows' real-time
+    factors; ``threads``: the node's CPU per simulated s over its windows, by thread;
+    ``bare_cpu``: the bare solver's, over its windows."""
     from gear_vib_node.params import Params
     from gear_vib_node.simulation import Simulation
 
     sim = Simulation(Params.resolve())
     sim.run_for(0.05)
 
-    def bare() -> float:
-        t0 = time.perf_counter()
-        for _ in range(int(round(window_s / 0.05))):
+    def bare() -> tuple[float, float, float]:
+        """(simulated s, wall s, CPU s) of the bare solver over ``window_s`` of wall."""
+        chunks = 0
+        t0, c0 = time.perf_counter(), time.thread_time()
+        while (elapsed := time.perf_counter() - t0) < window_s:
             sim.run_for(0.05)
-        return window_s / (time.perf_counter() - t0)
+            chunks += 1
+        return 0.05 * chunks, elapsed, time.thread_time() - c0
 
-    nodes, bares = [], []
+    nodes: list[tuple[float, float]] = []  # (simulated s, wall s)
+    bares: list[tuple[float, float, float]] = []
     cpu: dict[str, float] = {}
-    simulated_total = 0.0
     with probed_node(ns, "realtime.factor=0", *sets, tree=tree,
                      every_topic=every_topic) as (proc, probe):
         probe.wait_first()
@@ -385,17 +395,24 @@ def node_share(rounds: int, window_s: float, *sets: str, ns: str = "/bench_share
             probe.spin_for(window_s)
             after = thread_cpu_seconds(proc.pid)
             seg = probe.arrivals[n0:]
-            simulated = seg[-1][1] - seg[0][1]
-            nodes.append(simulated / (seg[-1][0] - seg[0][0]))
-            simulated_total += simulated
+            nodes.append((seg[-1][1] - seg[0][1], seg[-1][0] - seg[0][0]))
             for name, c in after.items():
                 cpu[name] = cpu.get(name, 0.0) + c - before.get(name, 0.0)
         probe.set_factor(ns, PAUSE_FACTOR)
         probe.spin_for(1.0)
         bares.append(bare())
-    ratios = [n / (0.5 * (bares[i] + bares[i + 1])) for i, n in enumerate(nodes)]
-    return {"ratios": ratios, "node": nodes, "bare": bares,
-            "threads": {name: c / simulated_total for name, c in cpu.items()}}
+    node_rates = [sim_s / wall for sim_s, wall in nodes]
+    bare_rates = [sim_s / wall for sim_s, wall, _ in bares]
+    node_simulated = sum(sim_s for sim_s, _ in nodes)
+    bare_simulated = sum(b[0] for b in bares)
+    node_rate = node_simulated / sum(wall for _, wall in nodes)
+    bare_rate = bare_simulated / sum(b[1] for b in bares)
+    return {"share": node_rate / bare_rate, "node_rate": node_rate, "bare_rate": bare_rate,
+            "ratios": [r / (0.5 * (bare_rates[i] + bare_rates[i + 1]))
+                       for i, r in enumerate(node_rates)],
+            "node": node_rates, "bare": bare_rates,
+            "threads": {name: c / node_simulated for name, c in cpu.items()},
+            "bare_cpu": sum(b[2] for b in bares) / bare_simulated}
 
 
 def node_paced(seconds: float) -> dict[str, float]:
@@ -425,13 +442,14 @@ def node_paced(seconds: float) -> dict[str, float]:
         }
 
 
-def print_threads(threads: dict[str, float], rate: float, bare: float) -> None:
+def print_threads(threads: dict[str, float], rate: float, bare_cpu: float) -> None:
     """The node's three busiest threads: CPU per simulated s (``threads``, s) and share
-    of a core at the node's ``rate``, beside the bare solver's at ``bare`` (x)."""
+    of a core at the node's ``rate`` (x), beside the bare solver's CPU per simulated s
+    (``bare_cpu``, s)."""
     busiest = sorted(threads.items(), key=lambda kv: -kv[1])[:3]
     print("  CPU per simulated s by thread: " + ", ".join(
         f"{name} {1e3 * c:.1f} ms ({100 * c * rate:.0f} % of a core)"
-        for name, c in busiest) + f"; the bare solver {1e3 / bare:.1f} ms")
+        for name, c in busiest) + f"; the bare solver {1e3 * bare_cpu:.1f} ms")
 
 
 def main() -> None:
@@ -470,15 +488,18 @@ def main() -> None:
                            (True, "a subscriber to every topic (dte decoded, the rest "
                                   "as bytes)")):
             share = node_share(args.rounds, args.window_s, every_topic=every)
-            fast, alone = statistics.median(share["node"]), statistics.median(share["bare"])
             q1, med, q3 = statistics.quantiles(share["ratios"], n=4)
             print(f"node at factor 0, throughput seen by {who}, in {args.rounds} windows "
-                  f"of {args.window_s:g} s alternating with the bare solver's: median "
-                  f"{100 * med:.0f} % [{100 * q1:.0f}-{100 * q3:.0f} %] of the bare solver "
-                  f"(node {fast:.1f}x, bare {alone:.1f}x: medians; the bare windows "
-                  f"{min(share['bare']):.1f}-{max(share['bare']):.1f}x); windows: "
-                  + ", ".join(f"{100 * r:.0f}" for r in share["ratios"]) + " %")
-            print_threads(share["threads"], fast, alone)
+                  f"of {args.window_s:g} s alternating with the bare solver's: "
+                  f"{100 * share['share']:.0f} % of the bare solver over all windows "
+                  f"({share['node_rate']:.1f}x against {share['bare_rate']:.1f}x); "
+                  f"per window, against the bare windows either side, median {100 * med:.0f}"
+                  f" % [{100 * q1:.0f}-{100 * q3:.0f} %] ("
+                  + ", ".join(f"{100 * r:.0f}" for r in share["ratios"])
+                  + f"); the bare windows {min(share['bare']):.1f}-"
+                  f"{max(share['bare']):.1f}x, the node's {min(share['node']):.1f}-"
+                  f"{max(share['node']):.1f}x")
+            print_threads(share["threads"], share["node_rate"], share["bare_cpu"])
         paced = node_paced(args.paced_s)
         print(f"node at factor 1 for {args.paced_s:g} s ({paced['chunks']} chunks): "
               f"publish jitter p50 {paced['jitter_p50_ms']:.2f} ms, p99 "

@@ -355,22 +355,22 @@ def summary_bytes_per_minute(tmp: Path, seconds: float) -> float:
 def shares_line(tmp: Path, rounds: int) -> str:
     """The node's throughput at factor 0 against the bare solver's, without recording
     and recording at the defaults, each in ``rounds`` windows of 3 s alternating with
-    the bare solver's (bench_node.node_share: this host's drifts cancel within a round,
+    the bare solver's (bench_node.node_share: the host's drifts cancel within a round,
     where the runs above take them between rounds), and the loss they give."""
-    quartiles = {}
+    shares = {}
     for key, sets in (("without recording", ()),
                       ("recording (zstd, the defaults)",
                        ("record.enabled=true", f"record.path={tmp / 'share'}"))):
         os.sync()
         try:
-            ratios = node_share(rounds, 3.0, *sets, ns="/bench_share")["ratios"]
+            shares[key] = node_share(rounds, 3.0, *sets, ns="/bench_share")
         finally:
             shutil.rmtree(tmp / "share", ignore_errors=True)
-        quartiles[key] = statistics.quantiles(ratios, n=4)
-    (_, plain, _), (_, recording, _) = quartiles.values()
-    return (f"node at factor 0 against the bare solver, {rounds} alternating windows of 3 s "
-            "each: " + ", ".join(f"{100 * q[1]:.0f} % [{100 * q[0]:.0f}-{100 * q[2]:.0f}] "
-                                 f"{key}" for key, q in quartiles.items())
+    plain, recording = (s["share"] for s in shares.values())
+    return (f"node at factor 0 against the bare solver, over {rounds} windows of 3 s "
+            "alternating with its own: " + ", ".join(
+                f"{100 * s['share']:.0f} % ({s['node_rate']:.1f}x against "
+                f"{s['bare_rate']:.1f}x) {key}" for key, s in shares.items())
             + f": loss {100 * (1 - recording / plain):.1f} %")
 
 
