@@ -11,9 +11,8 @@ Run inside a loopback-only network namespace (``make bench`` does). Prints, in o
   subscriber to dte alone (the node serialises only what is taken) and to every topic,
   each in ``--rounds`` windows of ``--window-s`` alternating with the bare solver's
   (node_share: the rates over all windows, and the windows' ratios' median and
-  quartiles), with the CPU that the node's busiest
-  threads take per simulated second (by OS name: gvn-compute, gvn-publish, ...) beside
-  the bare solver's;
+  quartiles), with the CPU that the node's busiest threads take per simulated second
+  (by OS name: gvn-compute, gvn-publish, ...) beside the bare solver's;
 - at factor 1 over ``--paced-s`` seconds: publication jitter p50/p99 (the node's own
   lateness against its deadlines, from /diagnostics), the lateness of message arrival at
   the subscriber, the node's CPU use (from /proc), and overruns.
@@ -356,12 +355,11 @@ def node_share(rounds: int, window_s: float, *sets: str, ns: str = "/bench_share
     Returns ``share``: the node's rate over all its windows (``node_rate``: simulated s
     over wall s) against the bare solver's over all its own (``bare_rate``), the figure
     to quote: both sides are averaged over the same wandering, window for window.
-    ``ratios``: each node window
-    against the mean of the bare windows either side, for the spread (their median
-    leans high, by 2-5 % in a test of bare windows against bare windows: a window beside
-    one of the host's slow dips gains). ``node`` and ``bare``: the windows' real-time
-    factors; ``threads``: the node's CPU per simulated s over its windows, by thread;
-    ``bare_cpu``: the bare solver's, over its windows."""
+    ``ratios``: each node window against the mean of the bare windows either side, for
+    the spread (their median leans high, by 2-5 % in a test of bare windows against
+    bare windows: a window beside one of the host's slow dips gains). ``node`` and
+    ``bare``: the windows' real-time factors; ``threads``: the node's CPU per simulated
+    s over its windows, by thread; ``bare_cpu``: the bare solver's, over its windows."""
     from gear_vib_node.params import Params
     from gear_vib_node.simulation import Simulation
 

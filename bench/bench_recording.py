@@ -384,7 +384,7 @@ def main() -> None:
                     help="node windows alternating with the bare solver's (node_share)")
     args = ap.parse_args()
     if args.rounds < 2:
-        ap.error(f"--rounds {args.rounds}: at least 2 (the ratios' quartiles)")
+        ap.error(f"--rounds {args.rounds}: at least 2 (windows to alternate)")
     if args.baseline:
         from bench_speed import baseline_worktree
 
