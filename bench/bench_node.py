@@ -326,17 +326,28 @@ def node_rtf_factor0(seconds: float, *sets: str, ns: str = "/bench_fast",
                      every_topic=every_topic) as (proc, probe):
         probe.wait_first()
         probe.spin_for(2.0)  # past start-up
-        n0 = len(probe.arrivals)
-        cpu0, wait0 = thread_cpu_seconds(proc.pid), thread_wait_seconds(proc.pid)
-        probe.spin_for(seconds)
-        cpu1, wait1 = thread_cpu_seconds(proc.pid), thread_wait_seconds(proc.pid)
-        seg = probe.arrivals[n0:]
-        simulated = seg[-1][1] - seg[0][1]
-        for out, before, after in ((threads, cpu0, cpu1), (waits, wait0, wait1)):
+        simulated, wall, (cpu, waited) = node_window(proc, probe, seconds,
+                                                     thread_cpu_seconds, thread_wait_seconds)
+        for out, took in ((threads, cpu), (waits, waited)):
             if out is not None:
-                out.update({name: (c - before.get(name, 0.0)) / simulated
-                            for name, c in after.items()})
-        return simulated / (seg[-1][0] - seg[0][0])
+                out.update({name: c / simulated for name, c in took.items()})
+        return simulated / wall
+
+
+def node_window(proc: subprocess.Popen, probe: Probe, seconds: float, *per_thread
+                ) -> tuple[float, float, list[dict[str, float]]]:
+    """The node's stream over ``seconds`` of wall time as its probe receives it:
+    (simulated s, wall s) between the first and last chunk received, and what each of
+    ``per_thread`` (thread_cpu_seconds, thread_wait_seconds: s by thread of the node's
+    process) grew by over the window."""
+    n0 = len(probe.arrivals)
+    before = [read(proc.pid) for read in per_thread]
+    probe.spin_for(seconds)
+    after = [read(proc.pid) for read in per_thread]
+    seg = probe.arrivals[n0:]
+    grown = [{name: c - b.get(name, 0.0) for name, c in a.items()}
+             for b, a in zip(before, after, strict=True)]
+    return seg[-1][1] - seg[0][1], seg[-1][0] - seg[0][0], grown
 
 
 PAUSE_FACTOR = 0.2  # a chunk every 0.25 s: the node idles, and resumes within 0.75 s
@@ -388,14 +399,11 @@ def node_share(rounds: int, window_s: float, *sets: str, ns: str = "/bench_share
             bares.append(bare())
             probe.set_factor(ns, 0.0)
             probe.spin_for(1.0)  # the paced chunks queued are out
-            n0 = len(probe.arrivals)
-            before = thread_cpu_seconds(proc.pid)
-            probe.spin_for(window_s)
-            after = thread_cpu_seconds(proc.pid)
-            seg = probe.arrivals[n0:]
-            nodes.append((seg[-1][1] - seg[0][1], seg[-1][0] - seg[0][0]))
-            for name, c in after.items():
-                cpu[name] = cpu.get(name, 0.0) + c - before.get(name, 0.0)
+            simulated, wall, (grown,) = node_window(proc, probe, window_s,
+                                                    thread_cpu_seconds)
+            nodes.append((simulated, wall))
+            for name, c in grown.items():
+                cpu[name] = cpu.get(name, 0.0) + c
         probe.set_factor(ns, PAUSE_FACTOR)
         probe.spin_for(1.0)
         bares.append(bare())
