@@ -92,12 +92,14 @@ def write_sweep(root: Path, stem: str = "speed", two_d: bool = False,
 
 
 def test_npz_all(npz_file, tmp_path):
-    paths = plot_file(npz_file, "all", tmp_path / "figs")
+    with pytest.warns(UserWarning, match="in the transient"):  # the file starts at t = 0
+        paths = plot_file(npz_file, "all", tmp_path / "figs")
     _assert_pngs(paths, ["run_time.png", "run_phase.png", "run_poincare.png", "run_fft.png"])
 
 
 def test_npz_one_figure_interpolated_poincare(npz_file, tmp_path):
-    paths = plot_file(npz_file, "poincare", tmp_path, poincare="interp")
+    with pytest.warns(UserWarning, match="in the transient"):
+        paths = plot_file(npz_file, "poincare", tmp_path, poincare="interp")
     _assert_pngs(paths, ["run_poincare.png"])
 
 
