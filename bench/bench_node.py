@@ -35,7 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-FS = 51200.0
+FS = 51200.0  # Hz: output.sample_rate_hz at the defaults
+CHUNK_S = 0.05  # s: output.chunk_s at the defaults, the bare solver's chunks too
 
 
 def require_loopback_only(name: str) -> None:
@@ -53,10 +54,10 @@ def bare_solver_rtf(seconds: float, repeats: int = 3) -> float:
     factors = []
     for _ in range(repeats):
         sim = Simulation(Params.resolve())
-        sim.run_for(0.05)
+        sim.run_for(CHUNK_S)
         t0 = time.perf_counter()
-        for _ in range(int(round(seconds / 0.05))):
-            sim.run_for(0.05)
+        for _ in range(int(round(seconds / CHUNK_S))):
+            sim.run_for(CHUNK_S)
         factors.append(seconds / (time.perf_counter() - t0))
     return statistics.median(factors)
 
@@ -74,13 +75,13 @@ def parallel_share(seconds: float = 4.0) -> float:
 
     sims = [Simulation(Params.resolve()) for _ in range(2)]
     for sim in sims:
-        sim.run_for(0.05)
-    chunks = int(round(seconds / 0.05))
+        sim.run_for(CHUNK_S)
+    chunks = int(round(seconds / CHUNK_S))
 
     def run(sim: Simulation, out: list[float]) -> None:
         t0 = time.perf_counter()
         for _ in range(chunks):
-            sim.run_for(0.05)
+            sim.run_for(CHUNK_S)
         out.append(seconds / (time.perf_counter() - t0))
 
     shares = []
@@ -375,16 +376,16 @@ def node_share(rounds: int, window_s: float, *sets: str, ns: str = "/bench_share
     from gear_vib_node.simulation import Simulation
 
     sim = Simulation(Params.resolve())
-    sim.run_for(0.05)
+    sim.run_for(CHUNK_S)
 
     def bare() -> tuple[float, float, float]:
         """(simulated s, wall s, CPU s) of the bare solver over ``window_s`` of wall."""
         chunks = 0
         t0, c0 = time.perf_counter(), time.thread_time()
         while (elapsed := time.perf_counter() - t0) < window_s:
-            sim.run_for(0.05)
+            sim.run_for(CHUNK_S)
             chunks += 1
-        return 0.05 * chunks, elapsed, time.thread_time() - c0
+        return CHUNK_S * chunks, elapsed, time.thread_time() - c0
 
     nodes: list[tuple[float, float]] = []  # (simulated s, wall s)
     bares: list[tuple[float, float, float]] = []
@@ -470,6 +471,12 @@ def main() -> None:
     if args.window_s < 0.5:
         ap.error(f"--window-s {args.window_s:g}: at least 0.5 (s of wall time)")
     require_loopback_only("bench_node")
+    from gear_vib_node.params import Params
+
+    defaults = Params.resolve()
+    if (defaults["output.chunk_s"], defaults["output.sample_rate_hz"]) != (CHUNK_S, FS):
+        sys.exit("bench_node: CHUNK_S and FS no longer match the defaults' output.chunk_s "
+                 "and output.sample_rate_hz; update them")
     import rclpy
 
     rclpy.init()

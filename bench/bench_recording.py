@@ -363,7 +363,7 @@ def shares_line(tmp: Path, rounds: int) -> str:
                        ("record.enabled=true", f"record.path={tmp / 'share'}"))):
         os.sync()
         try:
-            shares[key] = node_share(rounds, 3.0, *sets, ns="/bench_share")
+            shares[key] = node_share(rounds, 3.0, *sets)
         finally:
             shutil.rmtree(tmp / "share", ignore_errors=True)
     plain, recording = (s["share"] for s in shares.values())
