@@ -263,20 +263,10 @@ class Probe:
 
     def set_factor(self, ns: str, factor: float, timeout: float = 10.0) -> None:
         """Set the node's live ``realtime.factor`` (its parameter service)."""
-        from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
+        from gear_vib_node.ros.tools import set_parameter
 
-        client = self.node.create_client(SetParameters, f"{ns}/gear_vib_node/set_parameters")
-        try:
-            if not client.wait_for_service(timeout_sec=timeout):
-                raise RuntimeError("the node's parameter service did not appear")
-            msg = Parameter("realtime.factor", value=float(factor)).to_parameter_msg()
-            future = client.call_async(SetParameters.Request(parameters=[msg]))
-            self.rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout)
-            if not future.done() or not future.result().results[0].successful:
-                raise RuntimeError(f"realtime.factor={factor} was not set")
-        finally:
-            self.node.destroy_client(client)
+        set_parameter(self.node, f"{ns}/gear_vib_node", "realtime.factor", float(factor),
+                      timeout)
 
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds

@@ -86,6 +86,15 @@ def test_sets_from_outside_are_answered_in_the_schemas_words(listener):
                              capture_output=True, text=True, timeout=60)
         assert bad.returncode == 2 and "surface.ra_um: 2 um is out of range" in bad.stderr
         assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+        listed = subprocess.run([*CLI, "param", "list", node.node_name],
+                                capture_output=True, text=True, timeout=60)
+        assert listed.returncode == 0, listed.stderr
+        assert {"operating.speed_rpm", "surface.ra_um"} <= set(listed.stdout.split())
+        described = subprocess.run([*CLI, "param", "describe", node.node_name,
+                                    "gear.teeth_pinion"], capture_output=True, text=True,
+                                   timeout=60)
+        assert described.returncode == 0, described.stderr
+        assert described.stdout.strip().endswith("(read-only)"), described.stdout
     finally:
         assert node.stop() == 0
 
@@ -149,6 +158,14 @@ def test_tools_say_what_is_wrong(ros, tmp_path):
         zero = subprocess.run([*CLI, "echo", node.topic("dte"), "--count", "0"],
                               capture_output=True, text=True, timeout=60)
         assert zero.returncode == 2 and "--count" in zero.stderr
+        # a node that is not there: one line naming its service, after --timeout
+        absent = subprocess.run([*CLI, "param", "get", "/no_such_node", "surface.ra_um",
+                                 "--timeout", "1"], capture_output=True, text=True,
+                                timeout=60)
+        assert absent.returncode == 2, absent
+        assert absent.stderr.strip().splitlines() == [
+            "gear-vib: error: /no_such_node/get_parameters: no such service (is the node "
+            "running, and is its name right? e.g. /gear_vib_node)"], absent.stderr
     finally:
         assert node.stop() == 0
     junk = tmp_path / "junk.mcap"

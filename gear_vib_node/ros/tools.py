@@ -254,16 +254,38 @@ def _echo_loop(node, name, window, state, is_diag, interval_s, count, duration_s
 
 
 # ---- param ---------------------------------------------------------------------------
-def _call(node: Node, srv_type, service: str, request, timeout_s: float):
+def call_service(node: Node, srv_type, service: str, request, timeout_s: float):
+    """The response of ``service`` (another node's, e.g. ``/gear_vib_node/get_parameters``)
+    to ``request``, spinning ``node`` until it comes; raises UserError when the service is
+    not there, or does not answer, within ``timeout_s`` (s). The client is
+    destroyed either way: a caller that calls again (a bench, a long-lived tool) keeps
+    no endpoints of the ones before."""
     client = node.create_client(srv_type, service)
-    if not client.wait_for_service(timeout_sec=timeout_s):
-        raise UserError(f"{service}: no such service (is the node running, and is its "
-                        "name right? e.g. /gear_vib_node)")
-    future = client.call_async(request)
-    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout_s)
-    if not future.done():
-        raise UserError(f"{service}: no answer within {timeout_s:g} s")
-    return future.result()
+    try:
+        if not client.wait_for_service(timeout_sec=timeout_s):
+            raise UserError(f"{service}: no such service (is the node running, and is its "
+                            "name right? e.g. /gear_vib_node)")
+        future = client.call_async(request)
+        rclpy.spin_until_future_complete(node, future, timeout_sec=timeout_s)
+        if not future.done():
+            raise UserError(f"{service}: no answer within {timeout_s:g} s")
+        return future.result()
+    finally:
+        node.destroy_client(client)
+
+
+def set_parameter(node: Node, node_name: str, key: str, value, timeout_s: float) -> None:
+    """Set one parameter of the node ``node_name`` (``/ns/gear_vib_node``) through its
+    parameter service; raises UserError with the node's reason when it refuses."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+
+    msg = Parameter(key, value=value).to_parameter_msg()
+    res = call_service(node, SetParameters, f"{node_name}/set_parameters",
+                       SetParameters.Request(parameters=[msg]), timeout_s)
+    result = res.results[0]
+    if not result.successful:
+        raise UserError(f"set {key} refused: {result.reason}")
 
 
 def _value_text(value) -> str:
@@ -281,40 +303,29 @@ def _value_text(value) -> str:
 def cmd_param(action: str, target: str, key: str | None, value: str | None,
               timeout_s: float) -> int:
     """``gear-vib param list|get|set|describe NODE [KEY [VALUE]]``."""
-    from rcl_interfaces.srv import (
-        DescribeParameters,
-        GetParameters,
-        ListParameters,
-        SetParameters,
-    )
-    from rclpy.parameter import Parameter
+    from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
 
     node_name = target if target.startswith("/") else "/" + target
     with _Session("gear_vib_param") as node:
         if action == "list":
-            res = _call(node, ListParameters, f"{node_name}/list_parameters",
-                        ListParameters.Request(), timeout_s)
+            res = call_service(node, ListParameters, f"{node_name}/list_parameters",
+                               ListParameters.Request(), timeout_s)
             print("\n".join(sorted(res.result.names)))
             return 0
         if action == "get":
-            res = _call(node, GetParameters, f"{node_name}/get_parameters",
-                        GetParameters.Request(names=[key]), timeout_s)
+            res = call_service(node, GetParameters, f"{node_name}/get_parameters",
+                               GetParameters.Request(names=[key]), timeout_s)
             if not res.values or res.values[0].type == 0:
                 raise UserError(f"{node_name}: no parameter {shorten(key)}")
             print(_value_text(res.values[0]))
             return 0
         if action == "describe":
-            res = _call(node, DescribeParameters, f"{node_name}/describe_parameters",
-                        DescribeParameters.Request(names=[key]), timeout_s)
+            res = call_service(node, DescribeParameters, f"{node_name}/describe_parameters",
+                               DescribeParameters.Request(names=[key]), timeout_s)
             d = res.descriptors[0]
             print(f"{d.name}: {d.description}" + ("  (read-only)" if d.read_only else ""))
             return 0
         parsed = yaml.safe_load(value) if value is not None else None
-        msg = Parameter(key, value=parsed).to_parameter_msg()
-        res = _call(node, SetParameters, f"{node_name}/set_parameters",
-                    SetParameters.Request(parameters=[msg]), timeout_s)
-        result = res.results[0]
-        if not result.successful:
-            raise UserError(f"set {key} refused: {result.reason}")
+        set_parameter(node, node_name, key, parsed, timeout_s)
         print(f"set {key} = {value}")
         return 0
