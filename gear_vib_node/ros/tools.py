@@ -257,9 +257,9 @@ def _echo_loop(node, name, window, state, is_diag, interval_s, count, duration_s
 def call_service(node: Node, srv_type, service: str, request, timeout_s: float):
     """The response of ``service`` (another node's, e.g. ``/gear_vib_node/get_parameters``)
     to ``request``, spinning ``node`` until it comes; raises UserError when the service is
-    not there, or does not answer, within ``timeout_s`` (s). The client is
-    destroyed either way: a caller that calls again (a bench, a long-lived tool) keeps
-    no endpoints of the ones before."""
+    not there, or does not answer, within ``timeout_s`` (s). The client is destroyed
+    either way: a caller that calls again (a bench, a long-lived tool) keeps no
+    endpoints of the calls before."""
     client = node.create_client(srv_type, service)
     try:
         if not client.wait_for_service(timeout_sec=timeout_s):
