@@ -11,8 +11,8 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 .PHONY: run test test-inner lint bench soak samples reproduce faults diagnostics layouts clean
 
 # numba's on-disk cache tracks each kernel's own file, not the compilation policy in
-# model/jit.py: a policy change clears the cache
-$(STAMP): pyproject.toml gear_vib_node/model/jit.py
+# jit.py: a policy change clears the cache
+$(STAMP): pyproject.toml gear_vib_node/jit.py
 	find gear_vib_node -name '*.nbi' -delete -o -name '*.nbc' -delete
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
@@ -78,17 +78,17 @@ reproduce: $(KSTAMP)
 
 # the figures and numbers of docs/FAULTS.md (about 15 s)
 faults: $(KSTAMP)
-	$(BIN)/python -m gear_vib_node.fault_study --out docs/figures/faults --doc docs/FAULTS.md
+	$(BIN)/python -m gear_vib_node.studies.faults --out docs/figures/faults --doc docs/FAULTS.md
 
 # docs/DIAGNOSTICS.md: a dataset of healthy and cracked pinions, its indicators and a
 # baseline classifier (the dataset goes to out/diagnostics; a LocalCluster on 127.0.0.1)
 diagnostics: $(KSTAMP)
-	$(BIN)/python -m gear_vib_node.diagnostics_study --data out/diagnostics \
+	$(BIN)/python -m gear_vib_node.studies.diagnostics --data out/diagnostics \
 		--out docs/figures/diagnostics --doc docs/DIAGNOSTICS.md
 
 # layouts/: the Foxglove and PlotJuggler layouts, generated from msgs_doc
 layouts: $(KSTAMP)
-	$(BIN)/python -m gear_vib_node.viewer_layouts layouts
+	$(BIN)/python -m gear_vib_node.viewing.layouts layouts
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -15,9 +15,9 @@ import argparse
 import statistics
 import time
 
+from gear_vib_node.config.params import Params
 from gear_vib_node.measurement.chain import SensorChain
-from gear_vib_node.params import Params
-from gear_vib_node.simulation import Simulation
+from gear_vib_node.numerics.simulation import Simulation
 
 CASES = {"no sensors": "", "2 sensors (default)": "pinion_bearing.y,gear_bearing.y",
          "4 sensors": "pinion_bearing.x,pinion_bearing.y,gear_bearing.y,gear_bearing.z"}

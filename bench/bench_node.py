@@ -48,8 +48,8 @@ def require_loopback_only(name: str) -> None:
 
 def bare_solver_rtf(seconds: float, repeats: int = 3) -> float:
     """Median real-time factor of Simulation.run_for in 0.05 s chunks, no ROS."""
-    from gear_vib_node.params import Params
-    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.numerics.simulation import Simulation
 
     factors = []
     for _ in range(repeats):
@@ -70,8 +70,8 @@ def parallel_share(seconds: float = 4.0) -> float:
     bare solver's: on a machine of two full cores it is near 1."""
     import threading
 
-    from gear_vib_node.params import Params
-    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.numerics.simulation import Simulation
 
     sims = [Simulation(Params.resolve()) for _ in range(2)]
     for sim in sims:
@@ -111,9 +111,9 @@ def beside_messages(chunks: int = 400) -> dict[str, float]:
     import queue
     import threading
 
-    from gear_vib_node.params import Params
-    from gear_vib_node.simulation import Simulation
-    from gear_vib_node.streaming import StreamMessages
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.numerics.simulation import Simulation
+    from gear_vib_node.runtime.pipeline import StreamMessages
 
     p = Params.resolve()
     n = p.samples_per_chunk
@@ -249,8 +249,8 @@ class Probe:
     def _subscribe_the_rest(self, ns: str, array_type) -> None:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-        from gear_vib_node.layouts import RECORDED_ONLY, published_topics
-        from gear_vib_node.params import Params
+        from gear_vib_node.config.params import Params
+        from gear_vib_node.contract.topics import RECORDED_ONLY, published_topics
 
         def on_raw(data):
             self.raw_messages += 1
@@ -362,8 +362,8 @@ def node_share(rounds: int, window_s: float, *sets: str, ns: str = "/bench_share
     bare windows: a window beside one of the host's slow dips gains). ``node`` and
     ``bare``: the windows' real-time factors; ``threads``: the node's CPU per simulated
     s over its windows, by thread; ``bare_cpu``: the bare solver's, over its windows."""
-    from gear_vib_node.params import Params
-    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.numerics.simulation import Simulation
 
     sim = Simulation(Params.resolve())
     sim.run_for(CHUNK_S)
@@ -461,7 +461,7 @@ def main() -> None:
     if args.window_s < 0.5:
         ap.error(f"--window-s {args.window_s:g}: at least 0.5 (s of wall time)")
     require_loopback_only("bench_node")
-    from gear_vib_node.params import Params
+    from gear_vib_node.config.params import Params
 
     defaults = Params.resolve()
     if (defaults["output.chunk_s"], defaults["output.sample_rate_hz"]) != (CHUNK_S, FS):

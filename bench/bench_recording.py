@@ -78,12 +78,12 @@ def fresh_run(seconds: float, folder: Path, *sets: str,
 PUBLISH_WORK = r"""
 import statistics, tempfile, time
 from pathlib import Path
-from gear_vib_node.outlets import absolute, topic_qos
-from gear_vib_node.params import Params
+from gear_vib_node.runtime.outlets import absolute, topic_qos
+from gear_vib_node.config.params import Params
 from gear_vib_node.recording.writer import McapRecorder, RecordOptions
-from gear_vib_node.runmeta import RunMeta
-from gear_vib_node.simulation import Simulation
-from gear_vib_node.streaming import StreamMessages
+from gear_vib_node.contract.runmeta import RunMeta
+from gear_vib_node.numerics.simulation import Simulation
+from gear_vib_node.runtime.pipeline import StreamMessages
 p = Params.resolve()
 sim = Simulation(p)
 chunks = [sim.run_samples(p.samples_per_chunk) for _ in range(50)]
@@ -161,7 +161,7 @@ def against_baseline(baseline: str, tmp: Path, args: argparse.Namespace) -> str:
 def thread_cpu_line(runs: list[dict[str, float]]) -> str:
     """The median over runs of each of the node's own threads' seconds per simulated
     second (its CPU, or its wait for one), as ms per chunk."""
-    from gear_vib_node.params import Params
+    from gear_vib_node.config.params import Params
 
     chunk_s = Params.resolve()["output.chunk_s"]
 
@@ -211,8 +211,8 @@ def viewing_cost(tmp: Path, args) -> None:
 def default_chunks(chunks: int):
     """(parameters, ``chunks`` chunks of the default stream, the compute time of one chunk
     in s, timed over 20 more)."""
-    from gear_vib_node.params import Params
-    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.numerics.simulation import Simulation
 
     p = Params.resolve()
     sim = Simulation(p)
@@ -225,7 +225,7 @@ def default_chunks(chunks: int):
 def summary_cpu_share(chunks: int = 40, repeats: int = 5) -> str:
     """The summary's CPU time per chunk beside the chunk's compute and messages, in this
     process (no node, no recording: the share it adds to the work of a chunk)."""
-    from gear_vib_node.streaming import StreamMessages
+    from gear_vib_node.runtime.pipeline import StreamMessages
 
     p, made, compute = default_chunks(chunks)
     times: dict[bool, list[float]] = {False: [], True: []}
@@ -247,9 +247,9 @@ def summary_cpu_share(chunks: int = 40, repeats: int = 5) -> str:
 def writer_cpu(tmp: Path, chunks: int = 40, repeats: int = 5) -> str:
     """The recorder's CPU (user + system) per 0.05 s chunk of the default stream, per
     compression, beside the chunk's compute: McapRecorder alone, in this process."""
+    from gear_vib_node.contract.runmeta import RunMeta
     from gear_vib_node.recording.writer import McapRecorder, RecordOptions
-    from gear_vib_node.runmeta import RunMeta
-    from gear_vib_node.streaming import StreamMessages
+    from gear_vib_node.runtime.pipeline import StreamMessages
 
     p, made, compute = default_chunks(chunks)
     messages = StreamMessages(p, 0)
@@ -285,7 +285,7 @@ def long_write_kernel(tmp: Path, chunks: int = 3500, repeats: int = 2) -> str:
 
     from gear_vib_node.recording import pagecache
     from gear_vib_node.recording.mcapfile import McapFileWriter
-    from gear_vib_node.streaming import StreamMessages
+    from gear_vib_node.runtime.pipeline import StreamMessages
 
     p, made, _ = default_chunks(40)
     messages = StreamMessages(p, 0)

@@ -29,8 +29,8 @@ BASELINE_CODE = r"""
 import json, sys, time
 import numpy as np
 from scipy.integrate import solve_ivp
-from gear_vib_node.params import Params
-from gear_vib_node.simulation import Simulation
+from gear_vib_node.config.params import Params
+from gear_vib_node.numerics.simulation import Simulation
 from gear_vib_node.model.equations import N_AUX, evaluate, pack, workspace
 
 duration, fs = float(sys.argv[1]), float(sys.argv[2])
@@ -55,8 +55,8 @@ print(json.dumps({"wall": wall, "simulated": duration, "nfev": int(sol.nfev),
 COMPILE_CODE = r"""
 import time
 t0 = time.perf_counter()
-from gear_vib_node.params import Params
-from gear_vib_node.simulation import Simulation
+from gear_vib_node.config.params import Params
+from gear_vib_node.numerics.simulation import Simulation
 Simulation(Params.resolve()).run_for(0.001)
 print(time.perf_counter() - t0)
 """
@@ -82,8 +82,8 @@ def cold_compile_seconds() -> float:
 
 def compiled_rtf(duration: float, repeats: int) -> tuple[float, list[float], dict]:
     """(compile+setup seconds, list of real-time factors, solver stats of the last run)."""
-    from gear_vib_node.params import Params
-    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.numerics.simulation import Simulation
 
     t0 = time.perf_counter()
     sim = Simulation(Params.resolve())
@@ -107,8 +107,8 @@ def models_rtf(duration: float, repeats: int, cases: dict[str, dict]) -> dict[st
     """Real-time factors of several parameter cases, run alternately (one of each per
     round, so that the machine's drifts hit all alike): per case the factors and the
     solver counts per simulated second of the last run."""
-    from gear_vib_node.params import Params
-    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.numerics.simulation import Simulation
 
     out = {name: {"factors": [], "per_s": {}} for name in cases}
     for over in cases.values():  # compile and build tables outside the timing

@@ -63,8 +63,8 @@ OFFLINE_MIN_CHUNKS = 10  # an offline window's chunks: its pipeline must fill an
 WORKER_CODE = r"""
 OFFLINE_MIN_CHUNKS = %d
 import json, os, sys, tempfile, time
-from gear_vib_node.params import Params
-from gear_vib_node.simulation import Simulation
+from gear_vib_node.config.params import Params
+from gear_vib_node.numerics.simulation import Simulation
 over = json.loads(sys.argv[1])
 chain_on = over.pop("__chain__", False)
 mcap_on = over.pop("__mcap__", False)
@@ -81,9 +81,9 @@ def shm_file():  # a new file in /dev/shm (RAM: no disk in the timing)
     return path
 outlet = stats = None
 if mcap_on:  # one file for the worker's life: 12 MB per simulated second
-    from gear_vib_node.offline import ChannelStats
-    from gear_vib_node.outlets import McapOutlet
-    from gear_vib_node.runmeta import RunMeta
+    from gear_vib_node.runtime.offline import ChannelStats
+    from gear_vib_node.runtime.outlets import McapOutlet
+    from gear_vib_node.contract.runmeta import RunMeta
     outlet, stats = McapOutlet(shm_file(), params), ChannelStats()
     outlet.open(RunMeta.of(params))
 per = params.samples_per_chunk
@@ -97,8 +97,8 @@ def step():
 for _ in range(3):  # warm-up: kernels loaded, the first chunks' transient out of the way
     step()
 def offline(n):  # `gear-vib simulate --out x.mcap` of n chunks, from the equilibrium
-    from gear_vib_node.offline import run_offline
-    from gear_vib_node.outlets import McapOutlet
+    from gear_vib_node.runtime.offline import run_offline
+    from gear_vib_node.runtime.outlets import McapOutlet
     path = shm_file()
     try:
         run = run_offline(params, n * per / sim.fs, [McapOutlet(path, params)])

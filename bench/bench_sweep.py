@@ -17,8 +17,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from gear_vib_node.analysis.sweep import Axis, run_sweep, with_sweep_tolerances
-from gear_vib_node.params import Params
+from gear_vib_node.batch.sweep import Axis, run_sweep, with_sweep_tolerances
+from gear_vib_node.config.params import Params
 
 
 def main() -> None:

@@ -16,9 +16,15 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
+from gear_vib_node.config.params import (
+    COMPRESSION_NAMES,
+    SCHEMA,
+    ParamError,
+    Params,
+    parse_assignment,
+)
+from gear_vib_node.config.presets import DEFAULT_PRESET, PRESETS
 from gear_vib_node.errors import UserError
-from gear_vib_node.params import COMPRESSION_NAMES, SCHEMA, ParamError, Params, parse_assignment
-from gear_vib_node.presets import DEFAULT_PRESET, PRESETS
 
 EXIT_USAGE = 2
 EXIT_FAILED = 1
@@ -149,7 +155,7 @@ def _build_recording(sub) -> None:
 
 
 def _build_sweep(sub) -> None:
-    from gear_vib_node.analysis.sweep import SWEEP_ATOL, SWEEP_RTOL
+    from gear_vib_node.batch.sweep import SWEEP_ATOL, SWEEP_RTOL
 
     sw = sub.add_parser("sweep", help="sweep one or two parameters: DTE statistics, period, "
                         "dominant frequency, Poincare points, optionally the LLE")
@@ -297,20 +303,20 @@ def _dispatch(args: argparse.Namespace, ros_args: list[str]) -> int:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``gear-vib simulate``: check, run and write the file, with progress and a summary."""
+    from gear_vib_node.config.scenario import scenario_of
+    from gear_vib_node.contract.runmeta import parse_start_time
     from gear_vib_node.model.feasibility import check as check_feasible
-    from gear_vib_node.offline import run_offline
-    from gear_vib_node.outlets import outlet_for
+    from gear_vib_node.numerics.dopri5 import SolverError
     from gear_vib_node.recording.writer import RecorderError
-    from gear_vib_node.resources import (
+    from gear_vib_node.runtime.offline import run_offline
+    from gear_vib_node.runtime.outlets import outlet_for
+    from gear_vib_node.runtime.resources import (
         aliasing_warning,
         check_duration,
         check_fits,
         check_output_path,
         estimate,
     )
-    from gear_vib_node.runmeta import parse_start_time
-    from gear_vib_node.scenario import scenario_of
-    from gear_vib_node.solver import SolverError
 
     check_duration("--duration", args.duration)
     check_duration("--transient", args.transient, allow_zero=True)
@@ -333,7 +339,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                    == ".mcap" else 0)
     check_feasible(params)  # before anything is made: a refused run leaves nothing
     if args.foxglove is not None:
-        from gear_vib_node.foxglove_live import FoxgloveOutlet
+        from gear_vib_node.viewing.foxglove import FoxgloveOutlet
 
         outlets.append(FoxgloveOutlet(params, args.foxglove))
     stop = getattr(scenario_of(params), "stop_at", None)
@@ -408,8 +414,8 @@ def _print_summary(summary, out: Path | None) -> None:
 
 def cmd_run(args: argparse.Namespace, ros_args: list[str]) -> int:
     """``gear-vib run``: the node, until SIGINT/SIGTERM."""
+    from gear_vib_node.config.scenario import scenario_of
     from gear_vib_node.ros.node import check_ros_args, run
-    from gear_vib_node.scenario import scenario_of
 
     overrides = dict(parse_assignment(a) for a in args.set)
     if args.scenario:
@@ -423,7 +429,7 @@ def cmd_run(args: argparse.Namespace, ros_args: list[str]) -> int:
 def cmd_topics(args: argparse.Namespace) -> int:
     """``gear-vib topics``: the live graph, or with --doc the generated msgs_doc page."""
     if args.doc:
-        from gear_vib_node.msgs_doc import render_readme
+        from gear_vib_node.contract.page import render_readme
 
         print(render_readme(), end="")
         return 0
@@ -454,7 +460,7 @@ def cmd_param(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``gear-vib sweep``: parallel, resumable, with progress."""
-    from gear_vib_node.analysis.sweep import (
+    from gear_vib_node.batch.sweep import (
         SweepSettings,
         axes_from_args,
         print_progress,
@@ -491,7 +497,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_dataset(args: argparse.Namespace) -> int:
     """``gear-vib dataset``: check the spec and its members, then run them (or plan)."""
-    from gear_vib_node.dataset import (
+    from gear_vib_node.batch.dataset import (
         DatasetSpec,
         describe_plan,
         plan,
@@ -518,7 +524,7 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 
 def cmd_indicators(args: argparse.Namespace) -> int:
     """``gear-vib indicators``: one row per file and signal."""
-    from gear_vib_node.features import write_features
+    from gear_vib_node.batch.features import write_features
 
     rows = write_features(Path(args.path), Path(args.out), args.shaft, args.signals)
     print(f"wrote {args.out}: {rows} rows", file=sys.stderr)
@@ -622,7 +628,7 @@ def cmd_params(args: argparse.Namespace) -> int:
 
     import yaml
 
-    from gear_vib_node.params import unflatten
+    from gear_vib_node.config.params import unflatten
 
     params = resolve_params(args)
     if args.format == "json":

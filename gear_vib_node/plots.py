@@ -2,7 +2,7 @@
 
 Inputs: an npz of ``gear-vib simulate``, an MCAP recording (file, split set or rosbag2-style
 directory) and a sweep results CSV with its companions (``<stem>_poincare.csv``,
-``<stem>_spectra.npz``, written by ``gear_vib_node.analysis.sweep``).
+``<stem>_spectra.npz``, written by ``gear_vib_node.batch.sweep``).
 
 - time series, phase portrait, Poincaré map and amplitude spectrum of the DTE (Figs. 7-10);
 - waterfall of the DTE spectrum against a swept value, 3-D and top view (Figs. 11, 19);
@@ -134,7 +134,7 @@ def _values(params: Any) -> dict[str, Any]:
 
 
 def _unit(key: str) -> str:
-    from gear_vib_node.params import SCHEMA
+    from gear_vib_node.config.params import SCHEMA
 
     spec = SCHEMA.get(key)
     return _UNITS.get(spec.unit, spec.unit) if spec is not None else ""
@@ -207,7 +207,7 @@ def plot_channels(t: np.ndarray, channels: Mapping[str, np.ndarray], out_png: st
                   title: str | None = None) -> Path:
     """Time series of several channels, one panel each (shared time axis), in their units
     (lengths in um)."""
-    from gear_vib_node.signals import CHANNELS
+    from gear_vib_node.contract.channels import CHANNELS
 
     t = np.asarray(t, float)
     n = len(channels)
@@ -302,7 +302,7 @@ def plot_fft(t: np.ndarray, x: np.ndarray, out_png: str | Path, title: str | Non
     ``log`` draws the amplitude on a log axis; ``fmax`` (Hz) limits the frequency axis
     (default: 25 mesh orders when f_mesh is given, else Nyquist).
     """
-    from gear_vib_node.spectra import amplitude_spectrum
+    from gear_vib_node.dsp.spectra import amplitude_spectrum
 
     t, x = np.asarray(t, float), np.asarray(x, float)
     if t.size < 4 or t.size != x.size:
@@ -654,9 +654,9 @@ def transient_warning(s: Series) -> str | None:
     """A warning when the file starts before the slowest mode of the linearised model has
     decayed (TRANSIENT_TIME_CONSTANTS time constants 1/(xi_s omega_min) after t = 0):
     its Poincaré map then mixes the transient from the static equilibrium in."""
+    from gear_vib_node.config.params import Params
     from gear_vib_node.errors import UserError
     from gear_vib_node.model.modes import natural_frequencies
-    from gear_vib_node.params import Params
 
     if not s.params:
         return None
@@ -882,7 +882,7 @@ def _plot_series(s: Series, what: str, out_dir: Path, name: str, method: str,
         elif w == "time":
             out.append(plot_channels(s.t, {c: s.channels[c] for c in channels}, png, title))
         elif w == "fft" and channels != ("dte_loa",):
-            from gear_vib_node.signals import CHANNELS
+            from gear_vib_node.contract.channels import CHANNELS
 
             for c in channels:
                 out.append(plot_fft(s.t, s.channels[c], out_dir / f"{name}_fft_{c}.png",
@@ -1079,7 +1079,7 @@ def plot_revolution_comparison(averages: Mapping[str, np.ndarray], mesh_order: i
                                out_png: str | Path, y_label: str) -> Path:
     """Time-synchronous averages over one revolution (top) and their residuals without
     the mesh harmonics (below), against the pinion angle."""
-    from gear_vib_node.indicators import residual
+    from gear_vib_node.dsp.indicators import residual
 
     fig, ax, below = _main_and_lower(True)
     for i, (name, tsa) in enumerate(averages.items()):
@@ -1120,7 +1120,7 @@ def plot_order_map(s: Series, channel: str, out_png: str | Path, title: str | No
     """The order map of ``channel``: order spectra of windows of ``revs`` pinion
     revolutions (resampled on its angle) against the pinion's speed, in dB re the
     largest; with the plain spectrum's frequency of order z1 marked."""
-    from gear_vib_node.indicators import order_map
+    from gear_vib_node.dsp.indicators import order_map
 
     for need in ("angle_pinion", "speed_pinion"):
         if need not in s.channels:

@@ -2,7 +2,7 @@
 # The node builds its publishers and array layouts from this file, `gear-vib topics`
 # and `gear-vib echo` read it, and tests check live messages against it.
 # msgs_doc/README.md is generated from it (`gear-vib topics --doc`); a test keeps it current.
-# Channel units come from gear_vib_node/signals.py; QoS defaults are the schema's qos.* keys.
+# Channel units come from gear_vib_node/contract/channels.py; QoS defaults are the schema's qos.* keys.
 version: 1
 epoch: >-
   The t column is simulation time, in seconds since the start of the run (t = 0 at the

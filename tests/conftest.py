@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from gear_vib_node.params import Params
-from gear_vib_node.simulation import Chunk, Simulation
+from gear_vib_node.config.params import Params
+from gear_vib_node.numerics.simulation import Chunk, Simulation
 
 
 def run(overrides: dict | None = None, duration: float = 0.1, transient: float = 0.0,

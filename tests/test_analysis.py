@@ -22,9 +22,9 @@ from gear_vib_node.analysis import (
     scaled_norm,
     section_times,
 )
-from gear_vib_node.params import Params
-from gear_vib_node.simulation import Simulation
-from gear_vib_node.solver import VELOCITY_SCALE
+from gear_vib_node.config.params import Params
+from gear_vib_node.numerics.dopri5 import VELOCITY_SCALE
+from gear_vib_node.numerics.simulation import Simulation
 
 QUIET = {"model.friction": False, "model.fractal": False, "operating.speed_rpm": 1000.0}
 LORENZ_LLE = 0.9056  # sigma=10, rho=28, beta=8/3 (Sprott 2003)

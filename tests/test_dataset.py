@@ -13,7 +13,7 @@ import pytest
 import yaml
 from ros_support import require_loopback_only
 
-from gear_vib_node.dataset import DatasetSpec, members_of, read_manifest, run_dataset
+from gear_vib_node.batch.dataset import DatasetSpec, members_of, read_manifest, run_dataset
 from gear_vib_node.errors import ParamError, UserError
 from gear_vib_node.recording.reader import load
 
@@ -94,8 +94,8 @@ def test_one_worker_gives_the_same_arrays_and_a_lost_member_is_remade(two_worker
 
 
 def test_the_indicators_of_a_dataset_carry_its_labels(two_workers, tmp_path):
-    from gear_vib_node.features import read_features, write_features
-    from gear_vib_node.indicators import INDICATORS
+    from gear_vib_node.batch.features import read_features, write_features
+    from gear_vib_node.dsp.indicators import INDICATORS
 
     _, out = two_workers
     features = tmp_path / "f.csv"
@@ -196,7 +196,7 @@ def test_the_dry_run_prints_the_members_and_the_totals_and_makes_nothing(tmp_pat
 
 
 def test_the_manifest_columns_are_documented():
-    from gear_vib_node.dataset import MANIFEST_COLUMNS, TRAILING_COLUMNS
+    from gear_vib_node.batch.dataset import MANIFEST_COLUMNS, TRAILING_COLUMNS
 
     doc = (Path(__file__).resolve().parents[1] / "docs" / "DATASETS.md").read_text()
     for col in (*MANIFEST_COLUMNS, *TRAILING_COLUMNS):
@@ -206,8 +206,8 @@ def test_the_manifest_columns_are_documented():
 def test_the_angle_from_the_keyphasor_gives_the_indicators_of_the_angle_channel(two_workers):
     """Order tracking with one pulse per revolution, linear between pulses, against the
     model's own angle: the same TSA-based indicators, within a few per cent."""
-    from gear_vib_node.features import _from_pulses, read_signals
-    from gear_vib_node.indicators import condition_indicators
+    from gear_vib_node.batch.features import _from_pulses, read_signals
+    from gear_vib_node.dsp.indicators import condition_indicators
 
     _, out = two_workers
     path = out / "m00005.mcap"  # cracked, 1500 rpm
@@ -229,8 +229,8 @@ def test_the_angle_from_the_keyphasor_gives_the_indicators_of_the_angle_channel(
 def test_the_commands_make_a_dataset_and_its_features_from_a_file_or_a_manifest(tmp_path):
     """`gear-vib dataset` (in-process, no Dask) and `gear-vib indicators` on one member's
     file and on the manifest: the same numbers for that member."""
+    from gear_vib_node.batch.features import read_features
     from gear_vib_node.cli import main
-    from gear_vib_node.features import read_features
 
     spec = tmp_path / "spec.yaml"
     spec.write_text(yaml.safe_dump({

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_vib_node import diagnostics_study as study
-from gear_vib_node.classifier import NearestCentroid, accuracy, confusion
+from gear_vib_node.batch.classifier import NearestCentroid, accuracy, confusion
+from gear_vib_node.studies import diagnostics as study
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -71,7 +71,7 @@ def test_the_baseline_comes_from_the_healthy_training_members_of_the_same_point(
 
 
 def test_trends_find_the_indicators_that_rise_with_depth():
-    from gear_vib_node.indicators import INDICATORS
+    from gear_vib_node.dsp.indicators import INDICATORS
 
     rows = []
     for depth in (0.0, 0.5, 1.0):

@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from gear_vib_node.cli import parameters_markdown
+from gear_vib_node.config.params import Params
+from gear_vib_node.contract.channels import CHANNELS, CONDITION, CONDITION_KEYS, label, parse_label
 from gear_vib_node.model.equations import OUTPUTS
-from gear_vib_node.params import Params
-from gear_vib_node.signals import CHANNELS, CONDITION, CONDITION_KEYS, label, parse_label
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -33,7 +33,7 @@ def test_readme_opens_with_the_two_commands():
 
 
 def test_msgs_doc_readme_is_current():
-    from gear_vib_node.msgs_doc import render_readme
+    from gear_vib_node.contract.page import render_readme
 
     text = (ROOT / "msgs_doc" / "README.md").read_text()
     assert text == render_readme(), (
@@ -41,8 +41,8 @@ def test_msgs_doc_readme_is_current():
 
 
 def test_msgs_doc_qos_defaults_are_the_schema_keys():
-    from gear_vib_node.layouts import load_topics
-    from gear_vib_node.params import QOS_DEFAULTS, SCHEMA
+    from gear_vib_node.config.params import QOS_DEFAULTS, SCHEMA
+    from gear_vib_node.contract.topics import load_topics
 
     keys = {s.qos_key for s in load_topics().values() if s.kind != "clock"}
     assert keys == set(QOS_DEFAULTS)
@@ -51,8 +51,8 @@ def test_msgs_doc_qos_defaults_are_the_schema_keys():
 
 
 def test_msgs_doc_channels_are_known():
-    from gear_vib_node.layouts import load_topics
-    from gear_vib_node.signals import vocabulary
+    from gear_vib_node.contract.channels import vocabulary
+    from gear_vib_node.contract.topics import load_topics
 
     for spec in load_topics().values():
         for c in spec.channels:
@@ -73,8 +73,8 @@ def test_reproduction_figures_exist():
 def test_reproduction_md_numbers_are_the_runs():
     """docs/REPRODUCTION.md quotes the numbers `make reproduce` wrote to the two runs'
     results.json."""
-    from gear_vib_node.docpages import markers
-    from gear_vib_node.reproduce import PAGE, numbers_table, runs_of
+    from gear_vib_node.studies.docpages import markers
+    from gear_vib_node.studies.reproduce import PAGE, numbers_table, runs_of
 
     begin, end = markers(PAGE)
     doc = (ROOT / "docs" / "REPRODUCTION.md").read_text()
@@ -87,9 +87,9 @@ def test_condition_topic_carries_every_fault_severity():
     """The condition topic's channels are the schema's live fault keys (every severity
     among them), the speed, the torque and the roughness: a new fault key cannot be left
     out of the ground truth."""
-    from gear_vib_node.layouts import load_topics
+    from gear_vib_node.config.params import SCHEMA
+    from gear_vib_node.contract.topics import load_topics
     from gear_vib_node.model.faults import TOOTH_FAULT_KEYS
-    from gear_vib_node.params import SCHEMA
 
     spec = load_topics()["condition"]
     assert list(spec.channels) == list(CONDITION)
@@ -104,8 +104,8 @@ def test_faults_md_table_is_the_studys():
     """docs/FAULTS.md quotes the numbers `make faults` wrote to results.json."""
     import json
 
-    from gear_vib_node.docpages import markers
-    from gear_vib_node.fault_study import PAGE, table
+    from gear_vib_node.studies.docpages import markers
+    from gear_vib_node.studies.faults import PAGE, table
 
     BEGIN, END = markers(PAGE)
     doc = (ROOT / "docs" / "FAULTS.md").read_text()
@@ -124,8 +124,8 @@ def test_reproduce_doc_writes_the_table_and_refuses_bad_input(tmp_path, capsys):
     leaving the page as it was."""
     import json
 
-    from gear_vib_node.docpages import markers
-    from gear_vib_node.reproduce import PAGE, PE_FOLDER, main, numbers_table, runs_of
+    from gear_vib_node.studies.docpages import markers
+    from gear_vib_node.studies.reproduce import PAGE, PE_FOLDER, main, numbers_table, runs_of
 
     runs = runs_of(ROOT / "docs" / "figures")
     out = tmp_path / "figs"

@@ -10,15 +10,15 @@ import math
 import numpy as np
 import pytest
 
-from gear_vib_node import indicators as ind
 from gear_vib_node.analysis.stiffness import stiffness_report
 from gear_vib_node.cli import main
+from gear_vib_node.config.params import SCHEMA, Params
+from gear_vib_node.dsp import indicators as ind
 from gear_vib_node.errors import ParamError
 from gear_vib_node.model.equations import mesh_tables
 from gear_vib_node.model.feasibility import check
 from gear_vib_node.model.potential_energy import NO_PAIR
-from gear_vib_node.params import SCHEMA, Params
-from gear_vib_node.simulation import Simulation
+from gear_vib_node.numerics.simulation import Simulation
 
 PE = {"mesh.stiffness_model": "potential_energy"}
 Z1, Z2 = 23, 47
@@ -375,7 +375,7 @@ def test_gear_faults_appear_at_the_gears_rotation_frequency():
 # ---- the ground truth in the outputs ---------------------------------------------------
 def _live_run(outlet, changes_at: int = 3, chunks: int = 6):
     """Six chunks through ``outlet``; the crack appears at the start of chunk 3."""
-    from gear_vib_node.runmeta import RunMeta
+    from gear_vib_node.contract.runmeta import RunMeta
 
     params = _params(output__chunk_s=0.02)
     sim = Simulation(params)
@@ -388,7 +388,7 @@ def _live_run(outlet, changes_at: int = 3, chunks: int = 6):
 
 
 def test_npz_condition_table_follows_a_change(tmp_path):
-    from gear_vib_node.outlets import NpzOutlet
+    from gear_vib_node.runtime.outlets import NpzOutlet
 
     _live_run(NpzOutlet(tmp_path / "x.npz"))
     z = np.load(tmp_path / "x.npz")
@@ -402,8 +402,8 @@ def test_npz_condition_table_follows_a_change(tmp_path):
 def test_mcap_condition_topic_and_metadata_follow_a_change(tmp_path):
     from mcap.reader import make_reader
 
-    from gear_vib_node.outlets import McapOutlet
     from gear_vib_node.recording.reader import load
+    from gear_vib_node.runtime.outlets import McapOutlet
 
     path = tmp_path / "x.mcap"
     _live_run(McapOutlet(path, _params(output__chunk_s=0.02)))

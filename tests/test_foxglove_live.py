@@ -10,7 +10,7 @@ import struct
 import pytest
 from ros_support import require_loopback_only
 
-from gear_vib_node.params import Params
+from gear_vib_node.config.params import Params
 
 pytest.importorskip("foxglove")
 
@@ -22,11 +22,11 @@ def test_every_topic_is_served_with_its_schema_and_the_recorded_bytes():
     require_loopback_only()
     from tornado.websocket import websocket_connect
 
-    from gear_vib_node.foxglove_live import FoxgloveOutlet
-    from gear_vib_node.layouts import published_topics
-    from gear_vib_node.runmeta import RunMeta
-    from gear_vib_node.simulation import Simulation
-    from gear_vib_node.streaming import StreamMessages
+    from gear_vib_node.contract.runmeta import RunMeta
+    from gear_vib_node.contract.topics import published_topics
+    from gear_vib_node.numerics.simulation import Simulation
+    from gear_vib_node.runtime.pipeline import StreamMessages
+    from gear_vib_node.viewing.foxglove import FoxgloveOutlet
 
     params = Params.resolve(overrides=OVER)
     outlet = FoxgloveOutlet(params, 0)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from gear_vib_node import indicators as ind
+from gear_vib_node.dsp import indicators as ind
 
 Z = 23  # pinion teeth: the mesh order on the pinion's shaft
 PER_REV = 512

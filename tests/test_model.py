@@ -10,12 +10,12 @@ import pytest
 from conftest import run
 from scipy.signal import find_peaks
 
+from gear_vib_node.config.params import Params
 from gear_vib_node.model.backlash import fractal_waves
 from gear_vib_node.model.equations import geometry_of, mesh_projection, workspace
 from gear_vib_node.model.friction import BK_LOAD_CONSTANT, line_friction
 from gear_vib_node.model.geometry import centre_geometry
 from gear_vib_node.model.potential_energy import SIG, W_HI, W_LO
-from gear_vib_node.params import Params
 
 QUIET = {"model.friction": False, "model.fractal": False}
 
@@ -333,7 +333,7 @@ def test_the_points_logarithms_are_the_logarithms(k):
 def test_chunked_run_equals_single_run():
     over = {"output.chunk_s": 0.01}
     _, whole = run(over, duration=0.5)
-    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.numerics.simulation import Simulation
 
     sim = Simulation(Params.resolve(overrides=over))
     parts = [sim.run_for(0.01) for _ in range(50)]
@@ -348,8 +348,8 @@ def test_chunked_run_equals_single_run():
 def test_a_state_gone_non_finite_ends_in_a_solver_error_naming_the_time():
     """Every trial step from a NaN state has a NaN error and is quartered, until the step
     underflows: advance stops there and says so, instead of looping or returning NaNs."""
-    from gear_vib_node.simulation import Simulation
-    from gear_vib_node.solver import STATUS_STEP_UNDERFLOW, SolverError
+    from gear_vib_node.numerics.dopri5 import STATUS_STEP_UNDERFLOW, SolverError
+    from gear_vib_node.numerics.simulation import Simulation
 
     sim = Simulation(Params.resolve())
     sim.run_for(0.002)

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from ros_support import NodeProcess, require_loopback_only, table
 
-from gear_vib_node.layouts import (
+from gear_vib_node.config.params import Params
+from gear_vib_node.contract.topics import (
     RECORDED_ONLY,
     Dim,
     check_layout,
     published_topics,
 )
-from gear_vib_node.params import Params
 
 FS = 51200.0
 NEW_RPM = 1370.0
@@ -217,7 +217,7 @@ def test_topics_and_echo_tools(ros):
                 continue
             line = next(ln for ln in top.stdout.splitlines() if ln.startswith(node.topic(name)))
             assert spec.type in line
-            from gear_vib_node.params import QOS_DEFAULTS
+            from gear_vib_node.config.params import QOS_DEFAULTS
 
             assert f"QoS {QOS_DEFAULTS[spec.qos_key][0]}" in line
         diag = subprocess.run([*cli, "echo", "/diagnostics", "--count", "1", "--wait", "20"],

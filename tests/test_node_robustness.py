@@ -221,10 +221,10 @@ def test_startup_objects_are_frozen_out_of_the_collector():
 WARM_CODE = r"""
 import sys
 from numba.core.registry import CPUDispatcher
-from gear_vib_node.params import Params
+from gear_vib_node.config.params import Params
 from gear_vib_node.ros.node import warm_up
-from gear_vib_node.simulation import Simulation
-from gear_vib_node.streaming import StreamMessages
+from gear_vib_node.numerics.simulation import Simulation
+from gear_vib_node.runtime.pipeline import StreamMessages
 
 def compiled():
     out = {}

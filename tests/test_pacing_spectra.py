@@ -7,8 +7,8 @@ import threading
 import numpy as np
 import pytest
 
-from gear_vib_node.pacing import Pacer, PacingStats
-from gear_vib_node.spectra import SpectrumBuffer, amplitude_spectrum
+from gear_vib_node.dsp.spectra import SpectrumBuffer, amplitude_spectrum
+from gear_vib_node.runtime.pacing import Pacer, PacingStats
 
 
 def test_deadlines_come_from_one_anchor():
@@ -34,7 +34,7 @@ def test_a_stall_keeps_the_schedule_sustained_saturation_reanchors():
     """One saturated chunk (the machine paused for longer than a chunk) must not shift
     the stream for good: later chunks stay due on the original schedule. Several in a row
     mean the factor is beyond the machine: the schedule moves to each such chunk."""
-    from gear_vib_node.pacing import SUSTAINED_SATURATION
+    from gear_vib_node.runtime.pacing import SUSTAINED_SATURATION
 
     p = Pacer(1.0)
     p.anchor(0.0, now=10.0)
@@ -112,17 +112,17 @@ def _os_thread_name(thread: threading.Thread) -> str:
 def test_the_pipeline_and_the_recorder_threads_carry_their_names_in_the_os(tmp_path):
     """top -H and ps -L tell the solver's thread from the publisher and the recorder: each
     names itself as it starts."""
-    from gear_vib_node.outlets import topic_qos
-    from gear_vib_node.params import Params
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.contract.runmeta import RunMeta
+    from gear_vib_node.numerics.simulation import Simulation
     from gear_vib_node.recording.writer import (
         RECORDER_THREAD,
         BackgroundRecorder,
         McapRecorder,
         RecordOptions,
     )
-    from gear_vib_node.runmeta import RunMeta
-    from gear_vib_node.simulation import Simulation
-    from gear_vib_node.streaming import COMPUTE_THREAD, PUBLISH_THREAD, LiveParams, Pipeline
+    from gear_vib_node.runtime.outlets import topic_qos
+    from gear_vib_node.runtime.pipeline import COMPUTE_THREAD, PUBLISH_THREAD, LiveParams, Pipeline
 
     params = Params.resolve(overrides={"realtime.factor": 0.0, "output.chunk_s": 0.01})
     recorder = BackgroundRecorder(McapRecorder(tmp_path / "x.mcap", RecordOptions.of(params),

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from gear_vib_node.params import (
+from gear_vib_node.config.params import (
     SCHEMA,
     ParamError,
     Params,
@@ -24,7 +24,7 @@ from gear_vib_node.params import (
     suggest,
     unflatten,
 )
-from gear_vib_node.presets import DEFAULT_PRESET, PRESETS
+from gear_vib_node.config.presets import DEFAULT_PRESET, PRESETS
 
 EXIT_USAGE = 2
 AMPS = "operating.speed_fluctuation_amplitudes"

@@ -30,9 +30,9 @@ def _assert_pngs(paths: list[Path], names: list[str]) -> None:
 @pytest.fixture(scope="module")
 def npz_file(tmp_path_factory) -> Path:
     """0.1 s of the default run, written by the npz outlet as `gear-vib simulate` does."""
-    from gear_vib_node.offline import run_offline
-    from gear_vib_node.outlets import NpzOutlet
-    from gear_vib_node.params import Params
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.runtime.offline import run_offline
+    from gear_vib_node.runtime.outlets import NpzOutlet
 
     path = tmp_path_factory.mktemp("npz") / "run.npz"
     run_offline(Params.resolve(), 0.1, [NpzOutlet(path)])
@@ -227,7 +227,7 @@ def test_no_legend_covers_data(tmp_path, npz_file, monkeypatch):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     from gear_vib_node.analysis.stiffness import stiffness_report
-    from gear_vib_node.params import Params
+    from gear_vib_node.config.params import Params
 
     figures = []
     real_save = plots._save
@@ -246,7 +246,7 @@ def test_no_legend_covers_data(tmp_path, npz_file, monkeypatch):
     plots.plot_fault_stiffness_grid({"crack": cracked}, tmp_path / "grid.png")
     x = np.sin(np.linspace(0, 40 * np.pi, 4000))
     angle = np.linspace(0, 8 * np.pi, 4000)
-    from gear_vib_node import indicators as ind
+    from gear_vib_node.dsp import indicators as ind
 
     plots.plot_order_comparison({"a": ind.order_spectrum(x, angle)}, 10, tmp_path / "o.png",
                                 "x")

@@ -79,7 +79,7 @@ def assert_same_as_loader(path: Path, rec, decoded: dict[str, list]) -> None:
 
 def test_offline_recording_is_read_alike_by_independent_readers(offline):
     rec = load(offline)
-    from gear_vib_node.layouts import sample_topics
+    from gear_vib_node.contract.topics import sample_topics
 
     assert set(rec.topics) == {"/" + s.name for s in sample_topics()} | {"/tacho", "/sensor"}
     assert set(rec.pulses) == {"t", "shaft", "pulse"}
@@ -285,7 +285,7 @@ def _rclpy_multiarray(spec, rows):
 
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-    from gear_vib_node.layouts import layout_dims
+    from gear_vib_node.contract.topics import layout_dims
 
     msg = Float64MultiArray()
     for d in layout_dims(spec, rows.shape[0]):
@@ -298,8 +298,8 @@ def test_numpy_cdr_encoder_equals_rclpy_serialiser():
     from rclpy.serialization import deserialize_message, serialize_message
     from std_msgs.msg import Float64MultiArray
 
-    from gear_vib_node.layouts import load_topics
-    from gear_vib_node.streaming import array_bytes
+    from gear_vib_node.contract.topics import load_topics
+    from gear_vib_node.runtime.pipeline import array_bytes
 
     rng = np.random.default_rng(5)
     for spec in load_topics().values():
@@ -328,10 +328,10 @@ def test_samples_written_into_their_message_are_the_encoders_bytes():
     from rclpy.serialization import deserialize_message
     from std_msgs.msg import Float64MultiArray
 
-    from gear_vib_node.layouts import column_indices, sample_topics
-    from gear_vib_node.params import Params
-    from gear_vib_node.simulation import Chunk, Simulation
-    from gear_vib_node.streaming import array_bytes, sample_bytes
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.contract.topics import column_indices, sample_topics
+    from gear_vib_node.numerics.simulation import Chunk, Simulation
+    from gear_vib_node.runtime.pipeline import array_bytes, sample_bytes
 
     chunk = Simulation(Params.resolve()).run_samples(257)
     fortran = Chunk(chunk.first_index, chunk.t, chunk.states, np.asfortranarray(chunk.values),
@@ -354,7 +354,7 @@ def test_clock_and_diagnostics_cdr_equal_rclpy():
     from rclpy.serialization import deserialize_message, serialize_message
     from rosgraph_msgs.msg import Clock
 
-    from gear_vib_node.wire import (
+    from gear_vib_node.contract.wire import (
         Status,
         decode_clock,
         decode_diagnostics,
@@ -403,12 +403,12 @@ def test_free_disk_guard_stops_recording_cleanly(tmp_path, monkeypatch):
     and refuses more: what was written stays readable, and the reason names the guard."""
     import shutil
 
-    from gear_vib_node.outlets import absolute, topic_qos
-    from gear_vib_node.params import Params
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.contract.runmeta import RunMeta
+    from gear_vib_node.numerics.simulation import Simulation
     from gear_vib_node.recording.writer import McapRecorder, RecorderError, RecordOptions
-    from gear_vib_node.runmeta import RunMeta
-    from gear_vib_node.simulation import Simulation
-    from gear_vib_node.streaming import StreamMessages
+    from gear_vib_node.runtime.outlets import absolute, topic_qos
+    from gear_vib_node.runtime.pipeline import StreamMessages
 
     params = Params.resolve(overrides={"record.min_free_mb": 100.0})
     sim = Simulation(params)
@@ -522,7 +522,7 @@ class _SlowRecorder:
 
 
 def _batch(name: str):
-    from gear_vib_node.wire import MULTIARRAY_TYPE, Serialized
+    from gear_vib_node.contract.wire import MULTIARRAY_TYPE, Serialized
 
     return [Serialized(name, MULTIARRAY_TYPE, b"x", 0)]
 

@@ -25,23 +25,24 @@ import numpy as np
 import pytest
 
 import gear_vib_node
-from gear_vib_node import heap, offline
-from gear_vib_node.analysis.sweep import Axis, SweepSettings, read_results, run_sweep
+from gear_vib_node.batch.sweep import Axis, SweepSettings, read_results, run_sweep
 from gear_vib_node.cli import main
+from gear_vib_node.config.params import SCHEMA, ParamError, Params, load_yaml
+from gear_vib_node.contract.channels import CHANNELS
+from gear_vib_node.contract.runmeta import RunMeta
 from gear_vib_node.errors import UserError
+from gear_vib_node.host import process as heap
 from gear_vib_node.model.equations import geometry_of
 from gear_vib_node.model.equilibrium import NoEquilibriumError
 from gear_vib_node.model.feasibility import check as feasibility_check
-from gear_vib_node.outlets import NpzOutlet
-from gear_vib_node.params import SCHEMA, ParamError, Params, load_yaml
+from gear_vib_node.numerics.simulation import Simulation
 from gear_vib_node.recording import RecordingError, load
 from gear_vib_node.recording.reader import array_message
 from gear_vib_node.recording.tools import info
-from gear_vib_node.resources import MAX_RUN_S
-from gear_vib_node.runmeta import RunMeta
-from gear_vib_node.signals import CHANNELS
-from gear_vib_node.simulation import Simulation
-from gear_vib_node.streaming import LiveParams
+from gear_vib_node.runtime import offline
+from gear_vib_node.runtime.outlets import NpzOutlet
+from gear_vib_node.runtime.pipeline import LiveParams
+from gear_vib_node.runtime.resources import MAX_RUN_S
 
 EXIT_USAGE = 2
 MAX_LINE = 400
@@ -421,8 +422,8 @@ def test_solver_failure_in_the_compute_thread_reaches_the_caller(tmp_path, monke
     """run_offline computes the next chunk in a thread while it writes the last: a solver
     failure there is raised to the caller, every outlet is aborted, and no thread is left
     running."""
-    from gear_vib_node.simulation import Simulation
-    from gear_vib_node.solver import SolverError
+    from gear_vib_node.numerics.dopri5 import SolverError
+    from gear_vib_node.numerics.simulation import Simulation
 
     calls = {"n": 0}
     run_samples = Simulation.run_samples
@@ -447,7 +448,7 @@ def test_solver_failure_in_the_compute_thread_reaches_the_caller(tmp_path, monke
 def test_channel_statistics_equal_numpys_reductions():
     """The run summary's compiled statistics (min, max, sum, sum of squares per channel,
     folded chunk by chunk) are numpy's reductions of the same chunks, to the bit."""
-    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.numerics.simulation import Simulation
 
     params = Params.resolve(overrides={"operating.speed_ramp_rpm_per_s": 500.0})
     sim = Simulation(params)
@@ -963,7 +964,7 @@ def test_start_time_sets_metadata_and_every_log_time(dated):
             first = float(msg.columns()["t"][0])
             assert message.log_time == START_NS + int(round(first * 1e9)), channel.topic
             n_samples += 1
-    from gear_vib_node.layouts import sample_topics
+    from gear_vib_node.contract.topics import sample_topics
 
     # 6 chunks, each with one message per sample topic, the tachometer, the sensor (its
     # first sample is stamped with its own time, checked above) and the condition, and a
@@ -1042,7 +1043,7 @@ def test_trim_heaps_returns_the_free_pages_inside_a_fragmented_heap():
 _HOLD_PROBE = """
 import sys
 from pathlib import Path
-from gear_vib_node import heap
+from gear_vib_node.host import process as heap
 
 def rss():
     for line in Path("/proc/self/status").read_text().splitlines():

@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from gear_vib_node import indicators as ind
 from gear_vib_node.cli import main
+from gear_vib_node.config.params import Params
+from gear_vib_node.config.scenario import load_scenario, parse_scenario
+from gear_vib_node.dsp import indicators as ind
 from gear_vib_node.errors import ParamError
 from gear_vib_node.measurement.tacho import Tacho, speed_from_pulses
-from gear_vib_node.params import Params
-from gear_vib_node.profiles import RandomLoad
-from gear_vib_node.scenario import load_scenario, parse_scenario
-from gear_vib_node.simulation import Simulation
+from gear_vib_node.numerics.profiles import RandomLoad
+from gear_vib_node.numerics.simulation import Simulation
 
 Z1, Z2 = 23, 47
 RUNUP = """
@@ -345,7 +345,7 @@ def test_order_tracking_from_the_pulse_times_alone(runup):
 def test_a_sweep_runs_its_points_through_the_scenario(tmp_path):
     """Each point runs the scenario, and the rows' settings carry its text: a changed
     scenario is a changed sweep."""
-    from gear_vib_node.analysis.sweep import Axis, read_results, run_sweep
+    from gear_vib_node.batch.sweep import Axis, read_results, run_sweep
     from gear_vib_node.errors import UserError
 
     path = _write(tmp_path, "steps:\n  - at: 0.0\n    set: {surface.ra_um: 0.4}\n")

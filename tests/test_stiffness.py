@@ -12,9 +12,9 @@ from conftest import run
 from scipy import integrate
 
 from gear_vib_node.cli import main
+from gear_vib_node.config.params import Params
 from gear_vib_node.model import tooth as T  # noqa: N812 - the module, short
 from gear_vib_node.model.potential_energy import mesh_stiffness_curve
-from gear_vib_node.params import Params
 
 PE = {"mesh.stiffness_model": "potential_energy"}
 # ROSS's gear element test (petrobras/ross, ross/tests/test_gear_element.py, 2.3.0)
@@ -194,7 +194,7 @@ def test_tooth_identity_over_the_hunting_period():
     # one sample per mesh cycle, a tenth of a cycle after each tooth enters
     t = (np.arange(3 * hunting) + 0.1) * tm
     _, values = sim.sample(t)
-    from gear_vib_node.signals import OUTPUTS
+    from gear_vib_node.contract.channels import OUTPUTS
 
     pin = values[:, OUTPUTS.index("tooth_pinion")].astype(int)
     gear = values[:, OUTPUTS.index("tooth_gear")].astype(int)
@@ -218,7 +218,7 @@ def test_tooth_identity_over_the_hunting_period():
 def test_pe_run_is_chunk_invariant_and_balances_the_torque():
     over = {**PE, "output.chunk_s": 0.01}
     _, whole = run(over, duration=0.2)
-    from gear_vib_node.simulation import Simulation
+    from gear_vib_node.numerics.simulation import Simulation
 
     sim = Simulation(Params.resolve(overrides=over))
     parts = [sim.run_for(0.01) for _ in range(20)]

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from ros_support import require_loopback_only
 
-from gear_vib_node.analysis.sweep import COLUMNS, Axis, read_results, run_sweep
-from gear_vib_node.params import Params
+from gear_vib_node.batch.sweep import COLUMNS, Axis, read_results, run_sweep
+from gear_vib_node.config.params import Params
 
 ROOT = Path(__file__).resolve().parents[1]
 QUICK = dict(transient_cycles=20, record_cycles=16)
@@ -131,8 +131,8 @@ def test_fresh_and_cached_kernels_give_the_same_bits(tmp_path):
     must agree to the last bit, or sweep workers disagree with each other."""
     import os
 
-    code = ("import hashlib; from gear_vib_node.params import Params; "
-            "from gear_vib_node.simulation import Simulation; "
+    code = ("import hashlib; from gear_vib_node.config.params import Params; "
+            "from gear_vib_node.numerics.simulation import Simulation; "
             "c = Simulation(Params.resolve()).run_for(0.02); "
             "print(hashlib.sha1(c.values.tobytes()).hexdigest())")
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))

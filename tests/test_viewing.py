@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gear_vib_node.config.params import Params
+from gear_vib_node.dsp.statistics import summary_rows
 from gear_vib_node.errors import ParamError
-from gear_vib_node.params import Params
 from gear_vib_node.recording.reader import array_message, load
-from gear_vib_node.summary import summary_rows
-from gear_vib_node.viewing import STATISTICS, pcm_s16, summary_channels
+from gear_vib_node.runtime.views import STATISTICS, pcm_s16, summary_channels
 
 WAVES = ["sensor.pinion_bearing_y", "dte.dte_loa", "spectrum.acc_y1"]
 
@@ -154,7 +154,7 @@ def _layout_topics() -> tuple[set[str], list[str]]:
     import re
     from xml.etree import ElementTree as ET
 
-    from gear_vib_node.viewer_layouts import LAYOUTS
+    from gear_vib_node.viewing.layouts import LAYOUTS
 
     fox = json.loads((LAYOUTS / "foxglove.json").read_text())
     topics, summary = set(), []
@@ -176,8 +176,8 @@ def _layout_topics() -> tuple[set[str], list[str]]:
 def test_the_shipped_layouts_are_current_and_name_only_documented_topics():
     import json
 
-    from gear_vib_node.layouts import load_topics, template_of
-    from gear_vib_node.viewer_layouts import (
+    from gear_vib_node.contract.topics import load_topics, template_of
+    from gear_vib_node.viewing.layouts import (
         LAYOUTS,
         WAVEFORMS,
         foxglove_layout,
@@ -202,7 +202,7 @@ def test_every_summary_index_in_the_layouts_is_its_channel(viewed):
     statistic and channel its label says."""
     import re
 
-    from gear_vib_node.viewer_layouts import TRENDS, summary_index
+    from gear_vib_node.viewing.layouts import TRENDS, summary_index
 
     msg = _messages(viewed, "/summary")[0]
     rows = msg.rows_label.split(",")
@@ -244,8 +244,8 @@ def test_messages_nobody_takes_are_left_out_and_a_topic_taken_later_is_unchanged
     still computed for its waveform; once every topic is taken, every message is the same
     to the byte as from a stream that made them all along: the tachometer's edges, the
     sensor chain and the spectrum's window ran meanwhile."""
-    from gear_vib_node.simulation import Simulation
-    from gear_vib_node.streaming import StreamMessages
+    from gear_vib_node.numerics.simulation import Simulation
+    from gear_vib_node.runtime.pipeline import StreamMessages
 
     params = Params.resolve(overrides={"view.waveforms": WAVES, "node.publish_clock": True,
                                        "tacho.pulses_per_rev": 5000})

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gear_vib_node.config.params import Params
 from gear_vib_node.model.equations import N_DOF, N_STATE
-from gear_vib_node.params import Params
-from gear_vib_node.simulation import Simulation
-from gear_vib_node.solver import VELOCITY_SCALE
+from gear_vib_node.numerics.dopri5 import VELOCITY_SCALE
+from gear_vib_node.numerics.simulation import Simulation
 
 Step = Callable[[np.ndarray, float], np.ndarray]
 Norm = Callable[[np.ndarray], float]

@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from gear_vib_node.signals import OUTPUTS
-from gear_vib_node.simulation import Simulation
+from gear_vib_node.contract.channels import OUTPUTS
+from gear_vib_node.numerics.simulation import Simulation
 
 # the section's two coordinates, looked up by name so that a reordering of OUTPUTS holds
 SECTION_CHANNELS = ("dte_loa", "dte_loa_rate")

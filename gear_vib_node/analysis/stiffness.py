@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gear_vib_node.config.params import SCHEMA, Params
 from gear_vib_node.model.equations import (
     P,
     geometry_of,
@@ -35,7 +36,6 @@ from gear_vib_node.model.potential_energy import (
 )
 from gear_vib_node.model.stiffness import MAX_LINES, contact_lines
 from gear_vib_node.model.tooth import hertz_stiffness
-from gear_vib_node.params import SCHEMA, Params
 
 
 @dataclass

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from gear_vib_node.model.jit import kernel
+from gear_vib_node.jit import kernel
 
 
 class Sos:

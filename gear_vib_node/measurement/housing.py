@@ -30,8 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from gear_vib_node.jit import kernel
 from gear_vib_node.model.equations import support_constants
-from gear_vib_node.model.jit import kernel
 
 AXES = ("x", "y", "z")
 

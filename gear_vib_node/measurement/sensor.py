@@ -28,11 +28,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import signal
 
+from gear_vib_node.config.params import SENSOR_PLACES
+from gear_vib_node.jit import kernel
 from gear_vib_node.measurement.filters import Sos, pad_sections
 from gear_vib_node.measurement.housing import bilinear_prewarped
-from gear_vib_node.model.jit import kernel
-from gear_vib_node.params import SENSOR_PLACES
-from gear_vib_node.randomness import SENSOR_NOISE, generator
+from gear_vib_node.model.randomness import SENSOR_NOISE, generator
 
 G = 9.80665  # m/s^2 per g
 RESONANCE_DAMPING = 0.03

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from gear_vib_node.model.jit import kernel
+from gear_vib_node.jit import kernel
 
 
 def fractal_waves(

@@ -25,6 +25,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from gear_vib_node.config.params import SCHEMA, Params
+from gear_vib_node.contract.channels import OUTPUTS
+from gear_vib_node.jit import kernel
 from gear_vib_node.model.backlash import (
     centre_backlash,
     fractal_lookup,
@@ -39,7 +42,6 @@ from gear_vib_node.model.friction import (
     line_friction,
 )
 from gear_vib_node.model.geometry import Geometry, centre_geometry, involute
-from gear_vib_node.model.jit import kernel
 from gear_vib_node.model.potential_energy import (
     ENTRY,
     KLINE,
@@ -60,8 +62,6 @@ from gear_vib_node.model.stiffness import (
     iso6336_c_gamma_alpha,
     unit_stiffness,
 )
-from gear_vib_node.params import SCHEMA, Params
-from gear_vib_node.signals import OUTPUTS
 
 GRAVITY = 9.80665  # m/s^2
 N_STATE = 14

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gear_vib_node.config.params import ParamError
 from gear_vib_node.model.equations import (
     N_AUX,
     N_DOF,
@@ -34,7 +35,6 @@ from gear_vib_node.model.equations import (
     nominal_mesh_force,
     workspace,
 )
-from gear_vib_node.params import ParamError
 
 NEWTON_ITERATIONS = 50
 FD_STEP_M = 1e-9  # central-difference step of the Jacobian (m)

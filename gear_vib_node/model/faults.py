@@ -43,10 +43,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gear_vib_node.config.params import TOOTH_FAULTS
 from gear_vib_node.errors import ParamError
+from gear_vib_node.model.randomness import PITS, generator
 from gear_vib_node.model.tooth import ToothGeometry
-from gear_vib_node.params import TOOTH_FAULTS
-from gear_vib_node.randomness import PITS, generator
 
 CRACK_MIN_HALF = 0.05  # a crack leaves at least this share of each section's half thickness
 

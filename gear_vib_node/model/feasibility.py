@@ -19,12 +19,12 @@ import math
 
 import numpy as np
 
+from gear_vib_node.config.params import Params
 from gear_vib_node.errors import ParamError
 from gear_vib_node.model.backlash import centre_backlash
 from gear_vib_node.model.equations import P, pack
 from gear_vib_node.model.equilibrium import static_equilibrium
 from gear_vib_node.model.modes import linear_system
-from gear_vib_node.params import Params
 
 MAX_MODE_HZ = 1.0e6
 

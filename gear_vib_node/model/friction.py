@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gear_vib_node.model.jit import kernel
+from gear_vib_node.jit import kernel
 from gear_vib_node.model.vector_math import log_in_place
 
 # 2-point Gauss-Legendre on [0, 1]: exact for cubics; mu is a logarithm of a linear

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gear_vib_node.model.jit import kernel
+from gear_vib_node.jit import kernel
 
 
 def involute(x: float) -> float:
@@ -105,7 +105,7 @@ class Geometry:
 
     def check(self) -> None:
         """Reject tooth counts and addenda that leave no involute path of contact."""
-        from gear_vib_node.params import ParamError
+        from gear_vib_node.config.params import ParamError
 
         z_act = self.path_of_contact()
         if not z_act > 0.0:

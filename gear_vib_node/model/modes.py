@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
+from gear_vib_node.config.params import Params
 from gear_vib_node.model.equations import geometry_of, mean_mesh_stiffness, support_stiffness_xy
-from gear_vib_node.params import Params
 
 
 def linear_system(params: Params) -> tuple[np.ndarray, np.ndarray]:

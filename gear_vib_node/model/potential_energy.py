@@ -35,7 +35,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gear_vib_node.model.jit import kernel
+from gear_vib_node.jit import kernel
 from gear_vib_node.model.tooth import Compliance, ToothGeometry, compliance, hertz_stiffness
 
 N_RHO = 401  # points of the tables along the line of action

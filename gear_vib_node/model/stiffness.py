@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
+from gear_vib_node.jit import kernel
 from gear_vib_node.model.geometry import Geometry
-from gear_vib_node.model.jit import kernel
 
 # ISO 6336-1:2019, Table 9 (Method B), q' in mm*um/N
 ISO_C = (0.04723, 0.15551, 0.25791, -0.00635, -0.11654, -0.00193, -0.24188, 0.00529, 0.00182)

@@ -19,7 +19,7 @@ from llvmlite import ir
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-from gear_vib_node.model.jit import kernel
+from gear_vib_node.jit import kernel
 
 LIBMVEC = "libmvec.so.1"
 AVX2_LOG = "_ZGVdN4v_log"  # the vector ABI's name: AVX2 ('d'), unmasked, 4 lanes

@@ -14,8 +14,8 @@ import json
 
 import numpy as np
 
-from gear_vib_node.signals import CONDITION
-from gear_vib_node.wire import Serialized, decode_multiarray
+from gear_vib_node.contract.channels import CONDITION
+from gear_vib_node.contract.wire import Serialized, decode_multiarray
 
 CONDITION_META = "gear_vib_condition"
 

@@ -35,7 +35,7 @@ import queue
 import stat
 import threading
 
-from gear_vib_node.osthreads import name_this_thread
+from gear_vib_node.host.threads import name_this_thread
 
 WINDOW_BYTES = 8 << 20  # written between two hints: ~13 chunks at the defaults
 HINT_THREAD = "gvn-pagecache"  # the hinting thread's name in the OS (osthreads.py)

@@ -28,11 +28,9 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from gear_vib_node.errors import UserError
-from gear_vib_node.params import ParamError, Params
-from gear_vib_node.recording.condition import CONDITION_META, parse_record
-from gear_vib_node.signals import parse_label
-from gear_vib_node.wire import (
+from gear_vib_node.config.params import ParamError, Params
+from gear_vib_node.contract.channels import parse_label
+from gear_vib_node.contract.wire import (
     DIAGNOSTICS_TYPE,
     LEVELS,
     MULTIARRAY_TYPE,
@@ -42,6 +40,8 @@ from gear_vib_node.wire import (
     decode_multiarray,
     decode_raw_audio,
 )
+from gear_vib_node.errors import UserError
+from gear_vib_node.recording.condition import CONDITION_META, parse_record
 
 ARRAY_TYPE = MULTIARRAY_TYPE
 META_NAME = "gear_vib_node"
@@ -341,7 +341,7 @@ class _Views:
 
     def add(self, topic: str, log_time: int, msg: ArrayMessage, start, end) -> bool:
         """Take a summary or waveform message; False for any other."""
-        from gear_vib_node.layouts import STATISTICS, WAVEFORM, template_of
+        from gear_vib_node.contract.topics import STATISTICS, WAVEFORM, template_of
 
         t = (log_time - self.rec.start_ns) * 1e-9
         if msg.rows_label == ",".join(STATISTICS):
@@ -365,7 +365,7 @@ class _Views:
     def finish(self) -> None:
         rec = self.rec
         if self._summary:
-            from gear_vib_node.layouts import STATISTICS
+            from gear_vib_node.contract.topics import STATISTICS
 
             names = self._summary[0][1].names
             stack = np.stack([m.table for _, m in self._summary])  # chunks x stats x cols

@@ -12,14 +12,14 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
+from gear_vib_node.contract.runmeta import RunMeta
+from gear_vib_node.contract.wire import Serialized
 from gear_vib_node.recording.writer import (
     BackgroundRecorder,
     McapRecorder,
     RecorderError,
     RecordOptions,
 )
-from gear_vib_node.runmeta import RunMeta
-from gear_vib_node.wire import Serialized
 
 OFF, RECORDING, FAILED = "off", "recording", "failed"
 
@@ -32,7 +32,7 @@ def wanted(topic: str, selection: Sequence[str]) -> bool:
     ``/diagnostics``; ``waveform`` for every waveform topic, ``waveform/sensor/x`` for
     one) or absolute (``/ns/dte``); an empty selection keeps every topic. The condition
     topic is always kept: a recording must say what was wrong and when."""
-    from gear_vib_node.layouts import WAVEFORM, template_of
+    from gear_vib_node.contract.topics import WAVEFORM, template_of
 
     leaf = topic.rsplit("/", 1)[-1]
     if not selection or leaf == CONDITION_TOPIC:

@@ -19,6 +19,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
+from gear_vib_node.contract.runmeta import iso_utc
 from gear_vib_node.recording.bag import (
     FileStats,
     FileTable,
@@ -41,7 +42,6 @@ from gear_vib_node.recording.reader import (
     summary_of,
 )
 from gear_vib_node.recording.writer import LIBRARY, RecordOptions
-from gear_vib_node.runmeta import iso_utc
 
 _COMPRESSION_NAMES = {"": "none"}
 DAMAGED_SUFFIX = ".damaged"
@@ -85,7 +85,7 @@ class Info:
 
     def render(self) -> str:
         """The text ``gear-vib info`` prints."""
-        from gear_vib_node.params import Params
+        from gear_vib_node.config.params import Params
 
         lines = [f"files:       {', '.join(str(f) for f in self.files)}",
                  f"size:        {self.size_bytes / 1e6:.3f} MB"]

@@ -42,9 +42,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
-from gear_vib_node.osthreads import name_this_thread
-from gear_vib_node.params import COMPRESSION_NAMES, Params
-from gear_vib_node.paths import existing_folder
+from gear_vib_node.config.params import COMPRESSION_NAMES, Params
+from gear_vib_node.contract.runmeta import RunMeta
+from gear_vib_node.contract.wire import Serialized
+from gear_vib_node.host.paths import existing_folder
+from gear_vib_node.host.threads import name_this_thread
 from gear_vib_node.recording.bag import (
     FileStats,
     FileTable,
@@ -57,9 +59,7 @@ from gear_vib_node.recording.condition import CONDITION_META, ConditionLog
 from gear_vib_node.recording.mcapfile import McapFileWriter
 from gear_vib_node.recording.reader import META_NAME
 from gear_vib_node.recording.schemas import message_definition, type_hash
-from gear_vib_node.runmeta import RunMeta
-from gear_vib_node.viewing import AUDIO_META, audio_record
-from gear_vib_node.wire import Serialized
+from gear_vib_node.runtime.views import AUDIO_META, audio_record
 
 LIBRARY = "gear_vib_node"
 METADATA_PERIOD_S = 5.0  # wall seconds between rewrites of a bag's metadata.yaml

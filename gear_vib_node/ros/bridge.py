@@ -26,8 +26,8 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from gear_vib_node.params import SCHEMA, Param, ParamError, Params, shorten, suggest
-from gear_vib_node.streaming import LiveParams
+from gear_vib_node.config.params import SCHEMA, Param, ParamError, Params, shorten, suggest
+from gear_vib_node.runtime.pipeline import LiveParams
 
 _ROS_TYPES = {
     "float": ParameterType.PARAMETER_DOUBLE,

@@ -38,21 +38,21 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
+from gear_vib_node.config.params import ParamError, Params
+from gear_vib_node.contract.runmeta import RunMeta
+from gear_vib_node.contract.topics import RECORDED_ONLY, load_topics, published_topics
+from gear_vib_node.contract.wire import DIAGNOSTICS_TYPE, Serialized, Status, encode_diagnostics
 from gear_vib_node.errors import UserError
-from gear_vib_node.health import Errors, Reporter
-from gear_vib_node.heap import TRIM_PERIOD_S, hold_mmap_threshold, trim_heaps
-from gear_vib_node.layouts import RECORDED_ONLY, load_topics, published_topics
+from gear_vib_node.host.process import TRIM_PERIOD_S, hold_mmap_threshold, trim_heaps
 from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.model.feasibility import check as check_feasible
-from gear_vib_node.outlets import topic_qos
-from gear_vib_node.params import ParamError, Params
+from gear_vib_node.numerics.simulation import Simulation
 from gear_vib_node.recording.session import RecordingSession
 from gear_vib_node.recording.writer import RecordOptions
 from gear_vib_node.ros.bridge import ParameterBridge
-from gear_vib_node.runmeta import RunMeta
-from gear_vib_node.simulation import Simulation
-from gear_vib_node.streaming import Pipeline
-from gear_vib_node.wire import DIAGNOSTICS_TYPE, Serialized, Status, encode_diagnostics
+from gear_vib_node.runtime.health import Errors, Reporter
+from gear_vib_node.runtime.outlets import topic_qos
+from gear_vib_node.runtime.pipeline import Pipeline
 
 NODE_NAME = "gear_vib_node"
 DIAG_NAME = "gear_vib_node: simulation"
@@ -94,9 +94,9 @@ def warm_up(sim: Simulation) -> None:
     """Compile the solver, the messages' gather, the sensor chain and the summary's
     statistics (or load them from numba's cache) on throw-away copies, so that the first
     chunk of the stream costs what every later one does."""
-    from gear_vib_node.layouts import column_indices, sample_topics
-    from gear_vib_node.streaming import sample_bytes
-    from gear_vib_node.summary import summary_rows
+    from gear_vib_node.contract.topics import column_indices, sample_topics
+    from gear_vib_node.dsp.statistics import summary_rows
+    from gear_vib_node.runtime.pipeline import sample_bytes
 
     spec = sample_topics()[0]
     sample_bytes(spec, sim.fork().run_samples(2), column_indices(spec))
@@ -294,7 +294,7 @@ def check_ros_args(ros_args: Sequence[str]) -> None:
             path = Path(nxt)
             if not path.is_file():
                 raise ParamError(f"--ros-args --params-file {nxt}: no such file")
-            from gear_vib_node.params import load_yaml
+            from gear_vib_node.config.params import load_yaml
 
             load_yaml(path)  # the same bounded reader: a bad file is one clear line
         elif a in ("-p", "--param") and (nxt is None or ":=" not in nxt):

@@ -23,6 +23,7 @@ from pathlib import Path
 import yaml
 from mcap.records import Message
 
+from gear_vib_node.contract.wire import encode_clock
 from gear_vib_node.errors import shorten
 from gear_vib_node.recording.reader import (
     RecordingError,
@@ -31,7 +32,6 @@ from gear_vib_node.recording.reader import (
     recording_files,
     summary_of,
 )
-from gear_vib_node.wire import encode_clock
 
 
 def message_class(type_name: str):

@@ -19,9 +19,9 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from gear_vib_node.contract.channels import parse_label
+from gear_vib_node.contract.topics import load_topics
 from gear_vib_node.errors import UserError, shorten
-from gear_vib_node.layouts import load_topics
-from gear_vib_node.signals import parse_label
 
 _HIDDEN = {"/rosout", "/parameter_events"}
 SETTLE_S = 1.5  # discovery has settled when the graph is unchanged this long ...

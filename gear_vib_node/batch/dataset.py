@@ -1,0 +1,703 @@
+"""Labelled datasets: a spec, its members, one file per member and a manifest, on Dask.
+
+A spec (YAML, docs/DATASETS.md) names a base (preset, parameter files, parameters,
+scenario), factors and replicates. Every combination of the factors' values, times every
+replicate, is a *member*: one simulation, written as one file (MCAP or npz) with its
+ground truth inside (the condition topic or table, the resolved parameters). A factor is
+a grid of values or a random draw (uniform, log-uniform or choice, with a count and a
+seed: the draw comes from a counter-based generator keyed by that seed and the factor,
+so the members are the same on every machine). A replicate sets every seed key (the
+sensor noise, the random load, the pitting layout) to its seed.
+
+Files in the dataset folder ``DIR``:
+- ``m00000.mcap`` (or ``.npz``), one per member;
+- ``manifest.csv``: one row per member (columns: ``MANIFEST_COLUMNS``, then the labels:
+  the condition channels, the factors and seeds), written as members finish and sorted
+  by member at the end;
+- ``dataset.json``: the spec as read, the contents of the files it names, its hash and
+  the package version. A rerun with the same spec computes only what is missing (or
+  failed); a changed spec is refused, so a folder never mixes specs.
+
+Each member depends on the spec only: not on the number of workers, nor on the order
+in which they run, nor on the other members.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import re
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gear_vib_node.config.params import SCHEMA, TOOTH_FAULTS, Params, flatten, suggest
+from gear_vib_node.contract.channels import CONDITION_KEYS
+from gear_vib_node.errors import ParamError, UserError, shorten
+
+SPEC_KEYS = ("base", "factors", "replicates", "duration_s", "transient_s", "start_time",
+             "topics", "channels", "format")
+BASE_KEYS = ("preset", "params_files", "parameters", "scenario")
+DISTRIBUTIONS = ("uniform", "log_uniform", "choice")
+FORMATS = ("mcap", "npz")
+SEED_KEYS = tuple(k for k, p in SCHEMA.items() if k.endswith("seed") and p.type == "int")
+MAX_MEMBERS = 100_000
+MAX_COUNT = 10_000
+DEFAULT_START = "2026-01-01T00:00:00Z"  # every member's t = 0: fixed, so files repeat
+DRAWS = 4  # randomness source tag of the factors' draws (see randomness.py)
+
+# column -> meaning; the manifest's first columns, before the labels
+MANIFEST_COLUMNS: dict[str, str] = {
+    "member": "the member's id (m00000 ...), its index in the spec's order",
+    "file": "its file, relative to the dataset folder",
+    "status": "done, or failed (see message)",
+    "fault": "the fault kinds present (crack, spall, pitting, breakage, wear, runout; "
+             "joined by +), or healthy",
+}
+TRAILING_COLUMNS: dict[str, str] = {
+    "replicate": "the replicate's index",
+    "seed": "the replicate's seed (set on every seed key)",
+    "duration_s": "seconds of output recorded",
+    "transient_s": "seconds simulated and discarded before",
+    "samples": "output samples written",
+    "wall_s": "wall time of the member (s)",
+    "spec_hash": "hash of the spec (dataset.json)",
+    "version": "gear_vib_node version",
+    "message": "why a member failed (empty when done)",
+}
+
+
+def _spec_error(where: str, problem: str) -> ParamError:
+    return ParamError(f"dataset spec: {where}: {problem}")
+
+
+# ---- the spec ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Factor:
+    """One factor: a parameter key and its values (a grid, or drawn)."""
+
+    key: str
+    values: tuple[Any, ...]
+
+    @classmethod
+    def of(cls, key: str, raw: Any, index: int) -> Factor:
+        """A factor from its spec entry: a list (grid) or a mapping with one distribution,
+        ``count`` and ``seed``; ``index`` keys its random draw."""
+        if key not in SCHEMA:
+            raise _spec_error(f"factors.{shorten(key)}", f"not a parameter.{suggest(key)}")
+        spec = SCHEMA[key]
+        if isinstance(raw, Mapping):
+            values = _draw(key, raw, index)
+        elif isinstance(raw, list) and raw:
+            values = raw
+        else:
+            raise _spec_error(f"factors.{key}", f"{shorten(raw)}; allowed a non-empty list "
+                              "of values, or {uniform: [lo, hi], count: n, seed: s} "
+                              "(also log_uniform, choice)")
+        out = []
+        for v in values:
+            try:
+                value = spec.coerce(v)
+                spec.check(value)
+            except ParamError as exc:
+                raise _spec_error(f"factors.{key}", str(exc)) from exc
+            out.append(value)
+        return cls(key, tuple(out))
+
+
+def _draw(key: str, raw: Mapping[str, Any], index: int) -> list:
+    """``count`` values of one distribution, from the counter-based generator of ``seed``."""
+    from gear_vib_node.model.randomness import generator
+
+    where = f"factors.{key}"
+    kinds = [d for d in DISTRIBUTIONS if d in raw]
+    extra = set(raw) - {*DISTRIBUTIONS, "count", "seed"}
+    if len(kinds) != 1 or extra:
+        raise _spec_error(where, f"keys {sorted(map(str, raw))}; allowed one of "
+                          f"{', '.join(DISTRIBUTIONS)}, with count and seed")
+    kind = kinds[0]
+    count = _int_in(f"{where}.count", raw.get("count"), 1, MAX_COUNT)
+    seed = _int_in(f"{where}.seed", raw.get("seed", 0), 0, 2**31 - 1)
+    rng = generator(seed, DRAWS, index)
+    arg = raw[kind]
+    if kind == "choice":
+        if not isinstance(arg, list) or not arg:
+            raise _spec_error(f"{where}.choice", f"{shorten(arg)}; allowed a non-empty list")
+        return [arg[i] for i in rng.integers(0, len(arg), count)]
+    if SCHEMA[key].type not in ("float", "int"):
+        raise _spec_error(where, f"{kind} needs a number key; {key} is a {SCHEMA[key].type}")
+    lo, hi = _bounds(f"{where}.{kind}", arg, positive=kind == "log_uniform")
+    u = rng.random(count)
+    x = lo + (hi - lo) * u if kind == "uniform" else lo * (hi / lo) ** u
+    if SCHEMA[key].type == "int":
+        x = np.floor(x)  # uniform over the integers lo .. hi - 1, like numpy's integers
+    return [float(v) for v in x]
+
+
+def _int_in(where: str, raw: Any, lo: int, hi: int) -> int:
+    if isinstance(raw, bool) or not isinstance(raw, int) or not lo <= raw <= hi:
+        raise _spec_error(where, f"{shorten(raw)}; allowed an integer in [{lo}, {hi}]")
+    return raw
+
+
+def _bounds(where: str, raw: Any, positive: bool) -> tuple[float, float]:
+    ok = (isinstance(raw, list) and len(raw) == 2
+          and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in raw))
+    if ok:
+        lo, hi = float(raw[0]), float(raw[1])
+        ok = math.isfinite(lo) and math.isfinite(hi) and lo < hi and (lo > 0 or not positive)
+    if not ok:
+        need = "0 < lo < hi" if positive else "lo < hi, finite"
+        raise _spec_error(where, f"{shorten(raw)}; allowed [lo, hi] with {need}")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class DatasetSpec:
+    """A dataset spec, read and checked: what every member shares and what varies."""
+
+    source: Path
+    raw: dict  # the spec as read (for dataset.json and the hash)
+    files_text: dict  # path -> text of each file the spec names (params files, scenario)
+    preset: str | None
+    params_files: tuple[str, ...]
+    parameters: dict
+    factors: tuple[Factor, ...]
+    seeds: tuple[int, ...]
+    seed_keys: tuple[str, ...]
+    duration_s: float
+    transient_s: float
+    start_ns: int
+    topics: tuple[str, ...]
+    channels: tuple[str, ...]
+    format: str
+
+    @classmethod
+    def read(cls, path: str | Path) -> DatasetSpec:
+        """Read and check a spec file; raises ParamError naming the entry at fault."""
+        from gear_vib_node.schema.yaml_input import load_mapping
+
+        path = Path(path)
+        raw = dict(load_mapping(path, "dataset spec"))
+        return cls.of(raw, path)
+
+    @classmethod
+    def of(cls, raw: dict, source: Path) -> DatasetSpec:
+        """A spec from its mapping; paths in it are relative to ``source``'s folder."""
+        from gear_vib_node.config.params import _check_record_topics
+        from gear_vib_node.contract.runmeta import parse_start_time
+        from gear_vib_node.runtime.resources import check_duration
+
+        unknown = [k for k in raw if k not in SPEC_KEYS]
+        if unknown:
+            raise _spec_error(shorten(unknown[0]), f"unknown entry; allowed "
+                              f"{', '.join(SPEC_KEYS)}")
+        base = raw.get("base") or {}
+        if not isinstance(base, Mapping) or set(base) - set(BASE_KEYS):
+            raise _spec_error("base", f"{shorten(base)}; allowed a mapping of "
+                              f"{', '.join(BASE_KEYS)}")
+        here = source.parent
+        files_text: dict[str, str] = {}
+        params_files = tuple(str(_named_file(here, f, "base.params_files", files_text))
+                             for f in _as_list(base.get("params_files", []),
+                                               "base.params_files"))
+        parameters = _parameters(base.get("parameters") or {})
+        if base.get("scenario"):
+            parameters["scenario.file"] = str(_named_file(here, base["scenario"],
+                                                          "base.scenario", files_text))
+        factors_raw = raw.get("factors") or {}
+        if not isinstance(factors_raw, Mapping):
+            raise _spec_error("factors", "allowed a mapping of parameter keys to values")
+        factors = tuple(Factor.of(str(k), v, i) for i, (k, v) in enumerate(factors_raw.items()))
+        seeds, seed_keys = _replicates(raw.get("replicates") or {})
+        for name, allow_zero in (("duration_s", False), ("transient_s", True)):
+            value = raw.get(name, 1.0 if name == "duration_s" else 0.3)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise _spec_error(name, f"{shorten(value)}; allowed a number of seconds")
+            check_duration(f"dataset spec: {name}", float(value), allow_zero)
+        try:
+            start_ns = parse_start_time(str(raw.get("start_time", DEFAULT_START)))
+        except ValueError as exc:
+            raise _spec_error("start_time", str(exc)) from exc
+        topics = tuple(_as_list(raw.get("topics", []), "topics"))
+        try:
+            _check_record_topics(list(topics))
+        except ParamError as exc:
+            raise _spec_error("topics", str(exc).removeprefix("record.topics: ")) from exc
+        fmt = raw.get("format", "mcap")
+        if fmt not in FORMATS:
+            raise _spec_error("format", f"{shorten(fmt)}; allowed {', '.join(FORMATS)}")
+        channels = tuple(_as_list(raw.get("channels", []), "channels"))
+        if channels and fmt != "npz":
+            raise _spec_error("channels", "applies to format npz (an MCAP member keeps "
+                              "msgs_doc's layouts: choose its topics instead)")
+        spec = cls(source, raw, files_text, base.get("preset"), params_files, parameters,
+                   factors, seeds, seed_keys, float(raw.get("duration_s", 1.0)),
+                   float(raw.get("transient_s", 0.3)), start_ns, topics, channels, fmt)
+        spec._check_size()
+        return spec
+
+    def _check_size(self) -> None:
+        n = self.member_count
+        if n > MAX_MEMBERS:
+            raise _spec_error("factors", f"{n} members; allowed at most {MAX_MEMBERS}")
+
+    @property
+    def member_count(self) -> int:
+        """Members: the product of the factors' value counts times the replicates."""
+        return math.prod(len(f.values) for f in self.factors) * len(self.seeds)
+
+    @property
+    def digest(self) -> str:
+        """A short hash (16 hex digits) of the spec, the files it names and the version."""
+        body = {"spec": self.raw, "files": self.files_text, "version": _version()}
+        text = json.dumps(body, sort_keys=True, separators=(",", ":"), default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def base_params(self) -> Params:
+        """The parameters every member starts from."""
+        return Params.resolve(self.preset, self.params_files, self.parameters)
+
+
+def _as_list(raw: Any, where: str) -> list[str]:
+    if isinstance(raw, str):
+        raw = [raw]
+    if not isinstance(raw, list) or not all(isinstance(v, str) for v in raw):
+        raise _spec_error(where, f"{shorten(raw)}; allowed a list of names")
+    return raw
+
+
+def _named_file(here: Path, name: Any, where: str, texts: dict[str, str]) -> Path:
+    """A file the spec names (relative to the spec's folder), read for the hash."""
+    from gear_vib_node.schema.yaml_input import read_text
+
+    if not isinstance(name, str) or not name:
+        raise _spec_error(where, f"{shorten(name)}; allowed a file name")
+    path = (here / name).resolve()
+    texts[name] = read_text(path, f"dataset spec {where}")
+    return path
+
+
+def _parameters(raw: Any) -> dict[str, Any]:
+    if not isinstance(raw, Mapping):
+        raise _spec_error("base.parameters", "allowed a mapping of keys (nested or dotted)")
+    try:
+        flat = flatten(raw, strict=True)
+    except ParamError as exc:
+        raise _spec_error("base.parameters", str(exc)) from exc
+    for key in flat:
+        if key not in SCHEMA:
+            raise _spec_error("base.parameters", f"unknown parameter {shorten(key)}."
+                              f"{suggest(key)}")
+    return dict(flat)
+
+
+def _replicates(raw: Any) -> tuple[tuple[int, ...], tuple[str, ...]]:
+    """(seeds, seed keys) of ``replicates: {count, first_seed | seeds, keys}``."""
+    allowed = {"count", "first_seed", "seeds", "keys"}
+    if not isinstance(raw, Mapping) or set(raw) - allowed:
+        raise _spec_error("replicates", f"{shorten(raw)}; allowed a mapping of "
+                          f"{', '.join(sorted(allowed))}")
+    if "seeds" in raw:
+        seeds = raw["seeds"]
+        if not isinstance(seeds, list) or not seeds or "count" in raw:
+            raise _spec_error("replicates.seeds", "allowed a non-empty list of seeds "
+                              "(without count)")
+        seeds = [_int_in("replicates.seeds", s, 0, 2**31 - 1) for s in seeds]
+        if len(set(seeds)) != len(seeds):
+            raise _spec_error("replicates.seeds", "a seed is given twice")
+    else:
+        count = _int_in("replicates.count", raw.get("count", 1), 1, MAX_COUNT)
+        first = _int_in("replicates.first_seed", raw.get("first_seed", 0), 0,
+                        2**31 - 1 - count)
+        seeds = list(range(first, first + count))
+    keys = _as_list(raw.get("keys", list(SEED_KEYS)), "replicates.keys")
+    bad = [k for k in keys if k not in SEED_KEYS]
+    if bad:
+        raise _spec_error("replicates.keys", f"{shorten(bad[0])} is not a seed key; allowed "
+                          f"{', '.join(SEED_KEYS)}")
+    return tuple(seeds), tuple(keys)
+
+
+# ---- members ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Member:
+    """One simulation of the dataset: its id, file, parameters and labels."""
+
+    index: int
+    id: str
+    file: str
+    params_json: str
+    replicate: int
+    seed: int
+    labels: dict = field(default_factory=dict)  # manifest label column -> value
+
+
+def members_of(spec: DatasetSpec) -> list[Member]:
+    """Every member, in the spec's order (the first factor varies slowest, replicates
+    fastest); each resolved and checked, so a bad combination is refused before any run."""
+    import itertools
+
+    base = spec.base_params()
+    width = max(5, len(str(spec.member_count - 1)))
+    grids = [f.values for f in spec.factors]
+    out = []
+    combos = itertools.product(*grids, spec.seeds)
+    for index, combo in enumerate(combos):
+        *values, seed = combo
+        overrides = {f.key: v for f, v in zip(spec.factors, values, strict=True)}
+        overrides.update({k: seed for k in spec.seed_keys})
+        if spec.topics:
+            overrides["record.topics"] = list(spec.topics)
+        mid = f"m{index:0{width}d}"
+        try:
+            params = base.updated(overrides)
+        except ParamError as exc:
+            shown = ", ".join(f"{k}={v}" for k, v in zip(
+                (f.key for f in spec.factors), values, strict=True))
+            raise _spec_error(f"member {mid} ({shown})", str(exc)) from exc
+        if spec.channels:
+            _check_channels(spec.channels, params, mid)
+        labels = _labels(params, spec, values)
+        out.append(Member(index, mid, f"{mid}.{spec.format}", params.to_json(),
+                          index % len(spec.seeds), seed, labels))
+    return out
+
+
+def _check_channels(channels: Sequence[str], params: Params, mid: str) -> None:
+    allowed = npz_arrays(params)
+    for c in channels:
+        if c not in allowed:
+            raise _spec_error(f"channels ({mid})", f"{shorten(c)} is not an npz array; "
+                              f"allowed {', '.join(allowed)}")
+
+
+def label_columns(spec: DatasetSpec) -> list[str]:
+    """The manifest's label columns: the condition channels, then each factor key the
+    condition does not carry, then each seed key."""
+    carried = set(CONDITION_KEYS.values())
+    extra = [f.key for f in spec.factors if f.key not in carried]
+    return [*CONDITION_KEYS, *extra, *spec.seed_keys]
+
+
+def _labels(params: Params, spec: DatasetSpec, values: Sequence[Any]) -> dict[str, Any]:
+    labels: dict[str, Any] = {"fault": fault_label(params)}
+    labels.update({name: params[key] for name, key in CONDITION_KEYS.items()})
+    for f in spec.factors:
+        if f.key not in CONDITION_KEYS.values():
+            labels[f.key] = params[f.key]
+    labels.update({k: params[k] for k in spec.seed_keys})
+    return labels
+
+
+def fault_label(params: Params) -> str:
+    """The fault kinds present, joined by ``+`` (``healthy`` when none)."""
+    kinds = [kind for kind, key in TOOTH_FAULTS.items()
+             if params[key] or (kind == "breakage" and params["fault.missing_tooth"])]
+    if params["fault.pinion_eccentricity_um"] or params["fault.gear_eccentricity_um"]:
+        kinds.append("runout")
+    return "+".join(kinds) or "healthy"
+
+
+# ---- one member (runs in a Dask worker) ------------------------------------------------
+def make_member(params_json: str, duration_s: float, transient_s: float, start_ns: int,
+                path: str, channels: Sequence[str]) -> dict[str, Any]:
+    """Simulate one member into ``path``; returns its status, samples and wall time.
+
+    Pure but for the file it writes: the result depends on the arguments only. A failure
+    the member itself causes (the solver, the disk) is a status, not an exception, so
+    one member does not stop the dataset.
+    """
+    from gear_vib_node.numerics.dopri5 import SolverError
+    from gear_vib_node.recording.writer import RecorderError
+    from gear_vib_node.runtime.offline import run_offline
+    from gear_vib_node.runtime.outlets import McapOutlet, NpzOutlet
+
+    target = Path(path)
+    remove_member_files(target)
+    params = Params.from_json(params_json)
+    outlet = (NpzOutlet(target, _npz_keep(channels)) if target.suffix == ".npz"
+              else McapOutlet(target, params))
+    t0 = time.perf_counter()
+    try:
+        summary = run_offline(params, duration_s, [outlet], transient_s, None, start_ns)
+    except (SolverError, RecorderError, UserError) as exc:
+        remove_member_files(target)
+        return {"status": "failed", "message": str(exc), "samples": 0,
+                "wall_s": round(time.perf_counter() - t0, 3)}
+    return {"status": "done", "message": "", "samples": summary.samples,
+            "wall_s": round(time.perf_counter() - t0, 3)}
+
+
+def _npz_keep(channels: Sequence[str]) -> list[str] | None:
+    """The npz arrays of ``channels`` (named as in the npz: ``acc_y1``,
+    ``sensor_pinion_bearing_y``), with their time columns; None (all) without."""
+    if not channels:
+        return None
+    sensor_time = ["sensor_t"] if any(c.startswith("sensor_") for c in channels) else []
+    return ["t", *sensor_time, *channels]
+
+
+def npz_arrays(params: Params) -> list[str]:
+    """The per-sample arrays an npz member can keep (``channels:``): the model's
+    channels, the tacho levels and the sensors' columns."""
+    from gear_vib_node.contract.channels import CHANNELS
+    from gear_vib_node.measurement.chain import SensorChain
+    from gear_vib_node.measurement.tacho import TACHO_CHANNELS
+
+    chain = SensorChain.of(params)
+    sensors = [f"sensor_{n}" for n in chain.names[1:]] if chain is not None else []
+    return [*list(CHANNELS)[1:], *TACHO_CHANNELS, *sensors]
+
+
+def remove_member_files(target: Path) -> None:
+    """Remove a member's file and its split parts (``m00001_1.mcap``) and a ``.part``."""
+    folder = target.parent
+    if not folder.is_dir():
+        return
+    pattern = re.compile(rf"{re.escape(target.stem)}(_\d+)?{re.escape(target.suffix)}"
+                         r"(\.part)?")
+    for f in folder.iterdir():
+        if pattern.fullmatch(f.name):
+            f.unlink(missing_ok=True)
+
+
+# ---- the folder ------------------------------------------------------------------------
+class DatasetFolder:
+    """The dataset folder: its spec record, manifest and member files."""
+
+    def __init__(self, folder: Path, spec: DatasetSpec):
+        self.folder = folder
+        self.spec = spec
+        self.manifest = folder / "manifest.csv"
+        self.record = folder / "dataset.json"
+        self.columns = [*MANIFEST_COLUMNS, *label_columns(spec), *TRAILING_COLUMNS]
+
+    def open(self) -> set[str]:
+        """Check the folder against the spec; return the ids of the members done.
+
+        A new folder gets ``dataset.json`` first. A folder of another spec is refused with
+        what differs; a folder that is not a dataset's, and not empty, is refused."""
+        if self.folder.exists() and not self.folder.is_dir():
+            raise UserError(f"--out {self.folder}: is a file; allowed a folder")
+        if not self.record.exists():
+            if self.folder.is_dir() and any(self.folder.iterdir()):
+                raise UserError(f"--out {self.folder}: not empty and not a dataset folder "
+                                "(no dataset.json); allowed a new or empty folder")
+            self.folder.mkdir(parents=True, exist_ok=True)
+            self._write_record()
+            return set()
+        self._check_record()
+        if not self.manifest.exists():
+            return set()
+        rows = read_manifest(self.manifest)
+        if rows and list(rows[0]) != self.columns:
+            raise UserError(f"{self.manifest}: its columns are not this spec's; remove the "
+                            "folder or choose another --out")
+        return {r["member"] for r in rows
+                if r["status"] == "done" and (self.folder / r["file"]).exists()}
+
+    def _write_record(self) -> None:
+        body = {"spec_hash": self.spec.digest, "version": _version(),
+                "members": self.spec.member_count, "spec": self.spec.raw,
+                "files": self.spec.files_text}
+        self.record.write_text(json.dumps(body, indent=1, sort_keys=True, default=str)
+                               + "\n")
+
+    def _check_record(self) -> None:
+        try:
+            old = json.loads(self.record.read_text())
+        except (OSError, ValueError) as exc:
+            raise UserError(f"{self.record}: unreadable ({exc}); remove the folder or "
+                            "choose another --out") from exc
+        if old.get("spec_hash") == self.spec.digest:
+            return
+        diff = _differences({"spec": old.get("spec"), "files": old.get("files"),
+                             "version": old.get("version")},
+                            json.loads(json.dumps({"spec": self.spec.raw,
+                                                   "files": self.spec.files_text,
+                                                   "version": _version()}, default=str)))
+        what = "; ".join(diff[:4]) + (f"; and {len(diff) - 4} more" if len(diff) > 4 else "")
+        raise UserError(f"--out {self.folder}: holds a dataset of another spec ({what}); a "
+                        "rerun must use the same spec: choose another --out, or remove it")
+
+    def append(self, member: Member, result: Mapping[str, Any]) -> None:
+        """One finished member's row, flushed at once."""
+        row = {"member": member.id, "file": member.file, **member.labels,
+               "replicate": member.replicate, "seed": member.seed,
+               "duration_s": self.spec.duration_s, "transient_s": self.spec.transient_s,
+               "spec_hash": self.spec.digest, "version": _version(), **result}
+        new = not self.manifest.exists()
+        with open(self.manifest, "a", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=self.columns, extrasaction="ignore")
+            if new:
+                w.writeheader()
+            w.writerow({k: _cell(v) for k, v in row.items()})
+
+    def finish(self) -> None:
+        """One row per member (the newest when a member ran twice), sorted by member."""
+        if not self.manifest.exists():
+            return
+        latest = {r["member"]: r for r in read_manifest(self.manifest)}
+        tmp = self.manifest.with_suffix(".csv.part")
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=self.columns)
+            w.writeheader()
+            w.writerows(latest[k] for k in sorted(latest))
+        tmp.replace(self.manifest)
+
+
+def _version() -> str:
+    from gear_vib_node import __version__
+
+    return __version__
+
+
+def _cell(value: Any) -> Any:
+    if isinstance(value, (list, tuple)):
+        return json.dumps(list(value))
+    if isinstance(value, float):
+        return repr(value)
+    return value
+
+
+def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
+    if isinstance(old, dict) and isinstance(new, dict):
+        out = []
+        for k in sorted(old.keys() | new.keys(), key=str):
+            out += _differences(old.get(k, "(absent)"), new.get(k, "(absent)"),
+                                f"{prefix}{k}.")
+        return out
+    return [] if old == new else [f"{prefix.rstrip('.')}: {shorten(old, 30)} -> "
+                                  f"{shorten(new, 30)}"]
+
+
+def read_manifest(path: str | Path) -> list[dict[str, str]]:
+    """The rows of a manifest CSV."""
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+# ---- running ---------------------------------------------------------------------------
+Progress = Callable[[int, int, float, int], None]  # (done, total, wall s, failed)
+
+
+def run_dataset(spec: DatasetSpec, out: Path, workers: int | None = None,
+                scheduler: str | None = None, progress: Progress | None = None
+                ) -> tuple[int, int]:
+    """Make every member not yet done in ``out``; returns (computed now, failed now).
+
+    ``workers``/``scheduler`` as for cluster.run_unordered. With ``scheduler``, the
+    workers write the member files into ``out`` themselves: it must be a path every
+    worker sees (a shared file system).
+    """
+    from gear_vib_node.batch.cluster import run_unordered
+
+    members = members_of(spec)
+    folder = DatasetFolder(out, spec)
+    done = folder.open()
+    todo = [m for m in members if m.id not in done]
+    tasks = [(m.params_json, spec.duration_s, spec.transient_s, spec.start_ns,
+              str((out / m.file).resolve()), spec.channels, m.index) for m in todo]
+    t0 = time.monotonic()
+    failed = 0
+    by_index = {m.index: m for m in todo}
+    for i, (index, result) in enumerate(run_unordered(_indexed_member, tasks, workers,
+                                                      scheduler), 1):
+        folder.append(by_index[index], result)
+        failed += result["status"] != "done"
+        if progress:
+            progress(i, len(todo), time.monotonic() - t0, failed)
+    folder.finish()
+    return len(todo), failed
+
+
+def _indexed_member(*args: Any) -> tuple[int, dict[str, Any]]:
+    """``make_member`` with the member's index carried through (results come unordered)."""
+    *member_args, index = args
+    return index, make_member(*member_args)
+
+
+def print_progress(done: int, total: int, wall: float, failed: int) -> None:
+    """A progress line on stderr: members done, failures, estimated time left."""
+    eta = wall / done * (total - done) if done else 0.0
+    bad = f", {failed} failed" if failed else ""
+    print(f"  {done}/{total} members{bad}, {wall:6.1f} s, eta {eta:6.1f} s", file=sys.stderr,
+          flush=True)
+
+
+# ---- dry run ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Plan:
+    """What a dataset takes: members, simulated seconds, bytes on disk, wall seconds."""
+
+    members: list[Member]
+    todo: int
+    simulated_s: float
+    disk_bytes: int
+    wall_s: float
+    rate: float  # simulated s per wall s of one worker, calibrated
+    setup_s: float  # wall s of a member's set-up (equilibrium, tables), calibrated
+
+
+def plan(spec: DatasetSpec, out: Path, workers: int, calibrate_s: float = 0.1) -> Plan:
+    """The members, the totals and an estimate of the wall time on ``workers`` workers:
+    the first member is timed for ``calibrate_s`` simulated seconds (its set-up, then its
+    rate), and the members left to do are assumed to take as long each."""
+    from gear_vib_node.numerics.simulation import Simulation
+    from gear_vib_node.runtime.resources import estimate
+
+    members = members_of(spec)
+    done: set[str] = set()
+    if (out / "dataset.json").exists():
+        done = DatasetFolder(out, spec).open()
+    todo = [m for m in members if m.id not in done]
+    per = spec.transient_s + spec.duration_s
+    disk = sum(estimate(Params.from_json(m.params_json), spec.duration_s, spec.format,
+                        spec.topics or None, spec.channels or None).file_bytes
+               for m in todo)
+    rate, setup = 0.0, 0.0
+    if todo:
+        t0 = time.perf_counter()
+        sim = Simulation(Params.from_json(todo[0].params_json))
+        sim.run_for(0.2 * calibrate_s)  # loads the compiled kernels: set-up, not rate
+        t1 = time.perf_counter()
+        sim.run_for(calibrate_s)
+        t2 = time.perf_counter()
+        setup, rate = t1 - t0, calibrate_s / max(t2 - t1, 1e-9)
+    per_member = setup + per / rate if rate else 0.0
+    wall = per_member * math.ceil(len(todo) / max(workers, 1))
+    return Plan(members, len(todo), per * len(todo), disk, wall, rate, setup)
+
+
+def describe_plan(spec: DatasetSpec, p: Plan, workers: int, limit: int = 20) -> str:
+    """The dry run's text: a table of members (the first ``limit``), then the totals."""
+    from gear_vib_node.runtime.resources import _size
+
+    keys = [f.key for f in spec.factors]
+    lines = [f"{'member':8s} {'fault':10s} " + " ".join(f"{k:>24s}" for k in keys)
+             + f" {'seed':>6s}"]
+    for m in p.members[:limit]:
+        params = Params.from_json(m.params_json)
+        lines.append(f"{m.id:8s} {m.labels['fault']:10s} "
+                     + " ".join(f"{_cell(params[k])!s:>24s}" for k in keys)
+                     + f" {m.seed:6d}")
+    if len(p.members) > limit:
+        lines.append(f"... and {len(p.members) - limit} more")
+    lines.append(f"{len(p.members)} members ({p.todo} to do), {spec.format}; "
+                 f"{spec.transient_s + spec.duration_s:g} s simulated each "
+                 f"({spec.transient_s:g} s transient), {p.simulated_s:g} s in all")
+    lines.append(f"disk: about {_size(p.disk_bytes)} (uncompressed payload; zstd MCAP is "
+                 "smaller)")
+    if p.todo:
+        lines.append(f"time: about {p.wall_s / 60:.1f} min on {workers} worker(s) "
+                     f"(calibrated on the first member to do: {p.rate:.1f}x real time, "
+                     f"{p.setup_s:.1f} s set-up per member)")
+    return "\n".join(lines)

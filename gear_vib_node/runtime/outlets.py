@@ -1,0 +1,253 @@
+"""Outlets: where chunks of channels go offline (npz, MCAP); the node publishes beside them.
+
+An outlet is anything with ``open(meta)``, ``write(chunk)``, ``close()`` (the run is
+complete: finish the file) and ``abort()`` (the run failed: leave nothing half-made).
+``meta`` is the run's self-description (runmeta.RunMeta), which every outlet stores with
+the data, so a file always says how it was made.
+
+Folders: a missing folder of an output path is created.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+import zipfile
+from collections.abc import Collection
+from dataclasses import replace
+from pathlib import Path
+from typing import IO, Protocol
+
+import numpy as np
+
+from gear_vib_node.config.params import Params
+from gear_vib_node.contract.channels import CHANNELS, CONDITION
+from gear_vib_node.contract.runmeta import RunMeta
+from gear_vib_node.contract.topics import published_topics
+from gear_vib_node.contract.wire import Serialized
+from gear_vib_node.errors import UserError
+from gear_vib_node.measurement.chain import SensorChain
+from gear_vib_node.measurement.tacho import TACHO_CHANNELS, Tacho
+from gear_vib_node.numerics.simulation import Chunk
+
+__all__ = ["McapOutlet", "NpzOutlet", "Outlet", "RunMeta", "outlet_for", "topic_qos"]
+
+
+class Outlet(Protocol):
+    """A sink for chunks."""
+
+    path: Path
+
+    def open(self, meta: RunMeta) -> None: ...
+
+    def write(self, chunk: Chunk) -> None: ...
+
+    def close(self) -> None: ...
+
+    def abort(self) -> None: ...
+
+
+class NpzOutlet:
+    """Streams chunks into one npz: one float64 array per channel (``t`` included),
+    ``params_json`` (the resolved parameters), ``version``, ``model_kind``,
+    ``sample_rate_hz``, ``start_time_ns``, ``scenario`` (its YAML, empty without), the
+    tachometers' ``tacho_pinion`` and ``tacho_gear`` (V, per sample) and their pulses
+    ``pulse_t``, ``pulse_shaft``, ``pulse_index`` (tacho.py), the sensor topic's columns
+    as ``sensor_t`` and ``sensor_<column>`` (measurement/chain.py; at the sensor rate,
+    ending the chain's delay before the model's channels; none without sensors), and the
+    ground truth: ``condition_<name>`` for every channel of the condition topic, a row at
+    each chunk's start and at each change (``condition_t`` when).
+
+    ``keep``: the names of the per-sample arrays to write (channels, tacho levels,
+    ``sensor_<column>``); None keeps them all. The metadata, the pulses and the condition
+    are always written: they say what the file is.
+
+    Each channel goes to its own temporary raw file as chunks arrive (constant memory);
+    ``close`` writes the archive (uncompressed, zip64) next to the target as
+    ``<name>.part`` and renames it, so ``path`` is never half-written; ``abort`` removes
+    every temporary file.
+    """
+
+    def __init__(self, path: str | Path, keep: Collection[str] | None = None):
+        self.path = Path(path)
+        self.keep = None if keep is None else frozenset(keep)
+        self._meta: RunMeta | None = None
+        self._dir: Path | None = None
+        self._files: list[IO[bytes]] = []
+        self._rows = 0
+        self._pulses = 0
+        self._condition: list[np.ndarray] = []
+        self._tacho: Tacho | None = None
+        self._sensors: SensorChain | None = None
+        self._sensor_files: list[IO[bytes]] = []
+        self._sensor_rows = 0
+
+    def open(self, meta: RunMeta) -> None:
+        """Create the temporary channel files beside the target."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._dir = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=self.path.parent))
+        self._files = [open(self._dir / f"{name}.raw", "wb")  # noqa: SIM115 - closed in close
+                       for name in (*self._kept(), "pulses")]
+        self._meta = meta
+        params = Params.from_json(meta.params_json)
+        self._tacho = Tacho.of(params)
+        self._sensors = SensorChain.of(params)
+        self._sensor_files = [open(self._dir / f"sensor_{name}.raw", "wb")  # noqa: SIM115
+                              for name in self._sensor_names()]
+
+    def _sensor_names(self) -> list[str]:
+        names = self._sensors.names if self._sensors is not None else []
+        return [n for n in names if self.keep is None or f"sensor_{n}" in self.keep]
+
+    def _kept(self) -> list[str]:
+        """The model's channels and tacho levels written, in their order."""
+        return [n for n in (*CHANNELS, *TACHO_CHANNELS) if self.keep is None or n in self.keep]
+
+    def write(self, chunk: Chunk) -> None:
+        """Append the chunk's samples to every channel file."""
+        channels = chunk.channels()
+        columns = {**channels, **self._tacho.levels(channels)}
+        for name, fh in zip(self._kept(), self._files, strict=False):
+            fh.write(np.ascontiguousarray(columns[name], dtype="<f8").tobytes())
+        pulses = self._tacho.pulses(channels)
+        self._files[-1].write(np.ascontiguousarray(pulses, dtype="<f8").tobytes())
+        self._pulses += pulses.shape[0]
+        self._rows += len(chunk)
+        self._condition.append(chunk.condition_rows())  # a row or a few per chunk
+        if self._sensors is not None:
+            out = self._sensors.process(chunk.first_index, chunk.states, chunk.values)
+            for name, fh in zip(self._sensor_names(), self._sensor_files, strict=True):
+                column = out.table[:, self._sensors.names.index(name)]
+                fh.write(np.ascontiguousarray(column, dtype="<f8").tobytes())
+            self._sensor_rows += out.table.shape[0]
+
+    def close(self) -> None:
+        """Build the archive and move it into place."""
+        if self._meta is None:
+            return
+        tmp = self.path.with_name(self.path.name + ".part")
+        try:
+            for fh in (*self._files, *self._sensor_files):
+                fh.close()
+            with zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
+                for name in self._kept():
+                    self._add_channel(zf, name)
+                for name in self._sensor_names():
+                    self._add_channel(zf, f"sensor_{name}", self._sensor_rows)
+                pulses = np.fromfile(self._dir / "pulses.raw", dtype="<f8").reshape(-1, 3)
+                for i, name in enumerate(("pulse_t", "pulse_shaft", "pulse_index")):
+                    _add_array(zf, name, np.ascontiguousarray(pulses[:, i]))
+                for key, value in self._scalars().items():
+                    _add_array(zf, key, np.array(value))
+                cond = np.vstack(self._condition).reshape(-1, len(CONDITION))
+                for i, name in enumerate(CONDITION):
+                    _add_array(zf, f"condition_{name}", np.ascontiguousarray(cond[:, i]))
+            tmp.replace(self.path)
+        finally:
+            tmp.unlink(missing_ok=True)
+            self._cleanup()
+
+    def _scalars(self) -> dict:
+        m = self._meta
+        return {"params_json": m.params_json, "version": m.version,
+                "model_kind": m.model_kind, "sample_rate_hz": m.sample_rate_hz,
+                "start_time_ns": m.start_ns, "scenario": m.scenario}
+
+    def _add_channel(self, zf: zipfile.ZipFile, name: str, rows: int | None = None) -> None:
+        header = {"descr": "<f8", "fortran_order": False,
+                  "shape": (self._rows if rows is None else rows,)}
+        with zf.open(f"{name}.npy", "w", force_zip64=True) as out, \
+                open(self._dir / f"{name}.raw", "rb") as raw:
+            np.lib.format.write_array_header_2_0(out, header)
+            shutil.copyfileobj(raw, out, 1 << 20)
+
+    def abort(self) -> None:
+        """Leave nothing behind."""
+        for fh in (*self._files, *self._sensor_files):
+            fh.close()
+        self._cleanup()
+
+    def _cleanup(self) -> None:
+        if self._dir is not None:
+            shutil.rmtree(self._dir, ignore_errors=True)
+        self._dir, self._files, self._meta = None, [], None
+        self._condition = []
+        self._pulses = 0
+        self._sensor_files, self._sensor_rows = [], 0
+
+
+def _add_array(zf: zipfile.ZipFile, name: str, value: np.ndarray) -> None:
+    with zf.open(f"{name}.npy", "w") as out:
+        np.lib.format.write_array(out, value, allow_pickle=False)
+
+
+class McapOutlet:
+    """Records chunks as the node would: the same serialised messages of every data
+    topic, under the namespace ``namespace`` ("/" gives /dte, /acceleration, ...), and
+    topics limited to ``record.topics``. An aborted run keeps what was written, finished
+    cleanly (an MCAP file is valid up to its last chunk)."""
+
+    def __init__(self, path: str | Path, params: Params, namespace: str = "/"):
+        self.path = Path(path)
+        self.params = params
+        self.namespace = namespace
+        self._messages = None
+        self._recorder = None
+
+    def open(self, meta: RunMeta) -> None:
+        """Create the file (fails here, before any work, if it cannot be written)."""
+        from gear_vib_node.recording.writer import McapRecorder, RecordOptions
+        from gear_vib_node.runtime.pipeline import StreamMessages
+
+        self._messages = StreamMessages(self.params, meta.start_ns)
+        qos = topic_qos(self.params, self.namespace)
+        self._recorder = McapRecorder(self.path, RecordOptions.of(self.params), meta, qos)
+
+    def write(self, chunk: Chunk) -> None:
+        """The chunk's messages, serialised once."""
+        from gear_vib_node.recording.session import wanted
+
+        msgs = [absolute(m, self.namespace) for m in self._messages.chunk(chunk)]
+        keep = self.params["record.topics"]
+        self._recorder.write_batch([m for m in msgs if wanted(m.topic, keep)])
+
+    def close(self) -> None:
+        """Finish the file(s)."""
+        if self._recorder is not None:
+            self._recorder.close()
+            self._recorder = None
+
+    abort = close
+
+
+def absolute(msg: Serialized, namespace: str) -> Serialized:
+    """A Serialized message with its topic resolved under ``namespace``."""
+    if msg.topic.startswith("/"):
+        return msg
+    ns = namespace.rstrip("/")
+    return replace(msg, topic=f"{ns}/{msg.topic}")
+
+
+def topic_qos(params: Params, namespace: str) -> dict[str, tuple[str, int]]:
+    """Absolute topic name -> (reliability, depth) from the qos.* parameters."""
+    ns = namespace.rstrip("/")
+    out = {}
+    for name, spec in published_topics(params, bool(params["sensor.locations"])).items():
+        key = spec.qos_key
+        if f"qos.{key}.reliability" not in params.values:
+            continue
+        topic = name if name.startswith("/") else f"{ns}/{name}"
+        out[topic] = (params[f"qos.{key}.reliability"], int(params[f"qos.{key}.depth"]))
+    return out
+
+
+def outlet_for(path: str | Path, params: Params) -> Outlet:
+    """The outlet for a file name, chosen by its extension."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".npz":
+        return NpzOutlet(path)
+    if suffix == ".mcap":
+        return McapOutlet(path, params)
+    raise UserError(f"--out {path}: unsupported file type {suffix or '(none)'!r}; "
+                    "allowed: .npz, .mcap")
+
