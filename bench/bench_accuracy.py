@@ -19,9 +19,10 @@ import time
 
 import numpy as np
 
-from gear_vib_node.config.params import Params, parse_assignment
+from gear_vib_node.config.params import Params
 from gear_vib_node.errors import ParamError
 from gear_vib_node.numerics.simulation import Simulation
+from gear_vib_node.schema.tree import parse_assignment
 
 CHANNELS = ("dte_loa", "mesh_force", "acc_y1")
 TRANSIENT_S = 0.05  # the start-up transient, skipped before the compared window

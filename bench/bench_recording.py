@@ -181,7 +181,7 @@ def offline_file(path: Path, seconds: float, *sets: str) -> None:
 
 
 def loader_mb_s(path: Path) -> float:
-    from gear_vib_node.recording import load
+    from gear_vib_node.recording.reader import load
 
     times = []
     for _ in range(3):

@@ -16,15 +16,12 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-from gear_vib_node.config.params import (
-    COMPRESSION_NAMES,
-    SCHEMA,
-    ParamError,
-    Params,
-    parse_assignment,
-)
+from gear_vib_node.config.keys import SCHEMA
+from gear_vib_node.config.keys.run import COMPRESSION_NAMES
+from gear_vib_node.config.params import Params
 from gear_vib_node.config.presets import DEFAULT_PRESET, PRESETS
-from gear_vib_node.errors import UserError
+from gear_vib_node.errors import ParamError, UserError
+from gear_vib_node.schema.tree import parse_assignment
 
 EXIT_USAGE = 2
 EXIT_FAILED = 1
@@ -429,7 +426,7 @@ def cmd_run(args: argparse.Namespace, ros_args: list[str]) -> int:
 def cmd_topics(args: argparse.Namespace) -> int:
     """``gear-vib topics``: the live graph, or with --doc the generated msgs_doc page."""
     if args.doc:
-        from gear_vib_node.contract.page import render_readme
+        from gear_vib_node.pages.msgs_doc import render_readme
 
         print(render_readme(), end="")
         return 0
@@ -628,7 +625,7 @@ def cmd_params(args: argparse.Namespace) -> int:
 
     import yaml
 
-    from gear_vib_node.config.params import unflatten
+    from gear_vib_node.schema.tree import unflatten
 
     params = resolve_params(args)
     if args.format == "json":

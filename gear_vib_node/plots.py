@@ -134,7 +134,7 @@ def _values(params: Any) -> dict[str, Any]:
 
 
 def _unit(key: str) -> str:
-    from gear_vib_node.config.params import SCHEMA
+    from gear_vib_node.config.keys import SCHEMA
 
     spec = SCHEMA.get(key)
     return _UNITS.get(spec.unit, spec.unit) if spec is not None else ""
@@ -628,7 +628,7 @@ def load_series(path: str | Path) -> Series:
                     .size and v.dtype.kind == "f"}
         return Series(path, arrays["t"], arrays["dte_loa"], arrays["dte_loa_rate"], params,
                       channels)
-    from gear_vib_node.recording import load
+    from gear_vib_node.recording.reader import load
 
     rec = load(path)
     topics = sorted((name for name, cols in rec.topics.items() if "dte_loa" in cols),

@@ -2,7 +2,8 @@
 # The node builds its publishers and array layouts from this file, `gear-vib topics`
 # and `gear-vib echo` read it, and tests check live messages against it.
 # msgs_doc/README.md is generated from it (`gear-vib topics --doc`); a test keeps it current.
-# Channel units come from gear_vib_node/contract/channels.py; QoS defaults are the schema's qos.* keys.
+# Channel units come from gear_vib_node/contract/channels.py. Each qos is the default of the
+# schema's qos.<topic>.reliability and qos.<topic>.depth parameters (the node's publishers).
 version: 1
 epoch: >-
   The t column is simulation time, in seconds since the start of the run (t = 0 at the
@@ -15,12 +16,14 @@ epoch: >-
 topics:
   dte:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: best_effort, depth: 10}
     kind: samples
     rate: one message per chunk (output.chunk_s; 20 Hz at the default 0.05 s)
     channels: [t, dte_loa, dte_oloa, dte_loa_rate]
     description: Dynamic transmission error along and off the line of action.
   mesh_force:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: best_effort, depth: 10}
     kind: samples
     rate: one message per chunk
     channels: [t, mesh_force, mesh_stiffness, backlash, contact_pairs, fractal_backlash,
@@ -30,12 +33,14 @@ topics:
       pair that entered the zone of action first of those in contact).
   friction_force:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: best_effort, depth: 10}
     kind: samples
     rate: one message per chunk
     channels: [t, friction_force, mu, drive_torque]
     description: Sliding friction, the friction coefficient and the drive torque.
   acceleration:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: best_effort, depth: 10}
     kind: samples
     rate: one message per chunk
     channels: [t, acc_x1, acc_y1, acc_z1, acc_x2, acc_y2, acc_z2, acc_theta2]
@@ -44,6 +49,7 @@ topics:
       motion (what an accelerometer on each bearing housing would see, gravity excluded).
   rotation:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: best_effort, depth: 10}
     kind: samples
     rate: one message per chunk
     channels: [t, angle_pinion, angle_gear, speed_pinion, speed_gear]
@@ -53,6 +59,7 @@ topics:
       angle is 0 at t = 0, where its tooth 0 enters the zone of action.
   tacho:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: best_effort, depth: 10}
     kind: tacho
     rate: one message per chunk
     channels: [t, tacho_pinion, tacho_gear]
@@ -62,6 +69,7 @@ topics:
       tacho.high_v, tacho.angle_deg).
   tacho_pulses:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: reliable, depth: 10}
     kind: pulses
     rate: one message per chunk that holds a pulse, one row per pulse in it
     channels: [t, shaft, pulse]
@@ -71,6 +79,7 @@ topics:
       them instead of the angle channels.
   sensor:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: best_effort, depth: 10}
     kind: sensor
     rate: >-
       one message per chunk that completes a sensor sample, at the sensor rate
@@ -87,6 +96,7 @@ topics:
       runs about 1.1 ms behind the model. No topic when sensor.locations is empty.
   condition:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: reliable, depth: 10}
     kind: condition
     rate: one message per chunk, a row at its start and one at each change within it
     channels: [t, speed_rpm, pinion_torque, ra_um, crack_depth_mm, spall_depth_um,
@@ -102,6 +112,7 @@ topics:
       recording's gear_vib_node metadata.
   spectrum:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: reliable, depth: 5}
     kind: spectrum
     rate: >-
       one message every spectrum.every_chunks chunks (0.2 s at the defaults), once
@@ -115,6 +126,7 @@ topics:
       k*fs/spectrum.length Hz; rows run from 0 Hz to fs/2.
   summary:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: reliable, depth: 10}
     kind: summary
     rate: one message per chunk (view.summary; on by default)
     channels: [dte_loa, dte_oloa, dte_loa_rate, mesh_force, mesh_stiffness, backlash,
@@ -135,6 +147,7 @@ topics:
       of the sensor message of the same chunk.
   waveform/{topic}/{channel}:
     type: std_msgs/msg/Float64MultiArray
+    qos: {reliability: best_effort, depth: 10}
     kind: waveform
     rate: one message per message of its topic, for each entry topic.channel of view.waveforms
     description: >-
@@ -147,6 +160,7 @@ topics:
       message's (the first sample's). Optional: none unless view.waveforms names them.
   audio:
     type: foxglove_msgs/msg/RawAudio
+    qos: {reliability: reliable, depth: 10}
     kind: audio
     rate: one message per sensor message (view.audio; none by default)
     description: >-
@@ -158,6 +172,7 @@ topics:
       record gear_vib_audio gives the column, the rate and the scale (m/s^2 per count).
   /diagnostics:
     type: diagnostic_msgs/msg/DiagnosticArray
+    qos: {reliability: reliable, depth: 10}
     kind: diagnostics
     rate: diagnostics.period_s (1 Hz by default)
     description: >-

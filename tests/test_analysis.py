@@ -9,17 +9,14 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from gear_vib_node.analysis import (
-    benettin,
+from gear_vib_node.analysis.lyapunov import benettin, gear_lle, pair_tolerances, scaled_norm
+from gear_vib_node.analysis.poincare import (
     detect_period,
     distinct_points,
-    gear_lle,
     mesh_period_s,
-    pair_tolerances,
     period_label,
     poincare_points,
     revolution_period_s,
-    scaled_norm,
     section_times,
 )
 from gear_vib_node.config.params import Params

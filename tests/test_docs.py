@@ -7,7 +7,7 @@ from pathlib import Path
 from gear_vib_node.cli import parameters_markdown
 from gear_vib_node.config.params import Params
 from gear_vib_node.contract.channels import CHANNELS, CONDITION, CONDITION_KEYS, label, parse_label
-from gear_vib_node.model.equations import OUTPUTS
+from gear_vib_node.model.outputs import OUTPUTS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -33,7 +33,7 @@ def test_readme_opens_with_the_two_commands():
 
 
 def test_msgs_doc_readme_is_current():
-    from gear_vib_node.contract.page import render_readme
+    from gear_vib_node.pages.msgs_doc import render_readme
 
     text = (ROOT / "msgs_doc" / "README.md").read_text()
     assert text == render_readme(), (
@@ -41,13 +41,16 @@ def test_msgs_doc_readme_is_current():
 
 
 def test_msgs_doc_qos_defaults_are_the_schema_keys():
-    from gear_vib_node.config.params import QOS_DEFAULTS, SCHEMA
+    from gear_vib_node.config.keys import SCHEMA
     from gear_vib_node.contract.topics import load_topics
 
-    keys = {s.qos_key for s in load_topics().values() if s.kind != "clock"}
-    assert keys == set(QOS_DEFAULTS)
-    for key in keys:
-        assert f"qos.{key}.reliability" in SCHEMA and f"qos.{key}.depth" in SCHEMA
+    specs = [s for s in load_topics().values() if s.kind != "clock"]
+    assert all(s.qos for s in specs), "every topic but /clock declares its QoS"
+    for s in specs:
+        assert SCHEMA[f"qos.{s.qos_key}.reliability"].default == s.qos[0]
+        assert SCHEMA[f"qos.{s.qos_key}.depth"].default == s.qos[1]
+    assert {k for k in SCHEMA if k.startswith("qos.")} == {
+        f"qos.{s.qos_key}.{f}" for s in specs for f in ("reliability", "depth")}
 
 
 def test_msgs_doc_channels_are_known():
@@ -73,7 +76,7 @@ def test_reproduction_figures_exist():
 def test_reproduction_md_numbers_are_the_runs():
     """docs/REPRODUCTION.md quotes the numbers `make reproduce` wrote to the two runs'
     results.json."""
-    from gear_vib_node.studies.docpages import markers
+    from gear_vib_node.pages.markers import markers
     from gear_vib_node.studies.reproduce import PAGE, numbers_table, runs_of
 
     begin, end = markers(PAGE)
@@ -87,15 +90,14 @@ def test_condition_topic_carries_every_fault_severity():
     """The condition topic's channels are the schema's live fault keys (every severity
     among them), the speed, the torque and the roughness: a new fault key cannot be left
     out of the ground truth."""
-    from gear_vib_node.config.params import SCHEMA
+    from gear_vib_node.config.keys import SCHEMA
     from gear_vib_node.contract.topics import load_topics
-    from gear_vib_node.model.faults import TOOTH_FAULT_KEYS
+    from gear_vib_node.model import faults
 
     spec = load_topics()["condition"]
     assert list(spec.channels) == list(CONDITION)
     live_faults = {k for k, p in SCHEMA.items() if k.startswith("fault.") and p.live}
-    severities = {*TOOTH_FAULT_KEYS, "fault.pinion_eccentricity_um",
-                  "fault.gear_eccentricity_um"}
+    severities = {k for kind in faults.KINDS for k in kind.severity}
     assert severities <= live_faults == set(CONDITION_KEYS.values()) - {
         "operating.speed_rpm", "operating.pinion_torque", "surface.ra_um"}
 
@@ -104,7 +106,7 @@ def test_faults_md_table_is_the_studys():
     """docs/FAULTS.md quotes the numbers `make faults` wrote to results.json."""
     import json
 
-    from gear_vib_node.studies.docpages import markers
+    from gear_vib_node.pages.markers import markers
     from gear_vib_node.studies.faults import PAGE, table
 
     BEGIN, END = markers(PAGE)
@@ -124,7 +126,7 @@ def test_reproduce_doc_writes_the_table_and_refuses_bad_input(tmp_path, capsys):
     leaving the page as it was."""
     import json
 
-    from gear_vib_node.studies.docpages import markers
+    from gear_vib_node.pages.markers import markers
     from gear_vib_node.studies.reproduce import PAGE, PE_FOLDER, main, numbers_table, runs_of
 
     runs = runs_of(ROOT / "docs" / "figures")

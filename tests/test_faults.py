@@ -12,12 +12,13 @@ import pytest
 
 from gear_vib_node.analysis.stiffness import stiffness_report
 from gear_vib_node.cli import main
-from gear_vib_node.config.params import SCHEMA, Params
+from gear_vib_node.config.keys import SCHEMA
+from gear_vib_node.config.params import Params
 from gear_vib_node.dsp import indicators as ind
 from gear_vib_node.errors import ParamError
-from gear_vib_node.model.equations import mesh_tables
 from gear_vib_node.model.feasibility import check
-from gear_vib_node.model.potential_energy import NO_PAIR
+from gear_vib_node.model.packing import mesh_tables
+from gear_vib_node.model.pe_tables import NO_PAIR
 from gear_vib_node.numerics.simulation import Simulation
 
 PE = {"mesh.stiffness_model": "potential_energy"}
@@ -146,12 +147,9 @@ def test_the_healthy_kernel_and_the_general_one_agree(helix_deg):
     """The hot path reads only the healthy pair's arrays; the general kernel, on the
     same tables, gives the same bits (the pairs, their stiffness, lengths, entries)."""
     from gear_vib_node.model.equations import workspace
-    from gear_vib_node.model.potential_energy import (
-        pair_geometry,
-        pe_lines,
-        pe_lines_whole,
-        whole_teeth,
-    )
+    from gear_vib_node.model.pair import pair_geometry
+    from gear_vib_node.model.pe_lines import pe_lines, pe_lines_whole
+    from gear_vib_node.model.pe_tables import whole_teeth
 
     params = _params(gear__helix_angle_deg=helix_deg)
     tables, pg = mesh_tables(params), pair_geometry(params)

@@ -10,12 +10,13 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from gear_vib_node.config.params import ParamError, Params
-from gear_vib_node.contract.channels import OUTPUTS
+from gear_vib_node.config.params import Params
+from gear_vib_node.errors import ParamError
 from gear_vib_node.measurement.acquisition import Adc, Daq
 from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.measurement.sensor import G
-from gear_vib_node.model.equations import N_STATE
+from gear_vib_node.model.outputs import OUTPUTS
+from gear_vib_node.model.slots import N_STATE
 from gear_vib_node.numerics.simulation import Simulation
 from gear_vib_node.runtime.health import Errors, Reporter
 from gear_vib_node.runtime.pipeline import LiveParams, Pipeline

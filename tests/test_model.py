@@ -12,10 +12,10 @@ from scipy.signal import find_peaks
 
 from gear_vib_node.config.params import Params
 from gear_vib_node.model.backlash import fractal_waves
-from gear_vib_node.model.equations import geometry_of, mesh_projection, workspace
+from gear_vib_node.model.equations import mesh_projection, workspace
 from gear_vib_node.model.friction import BK_LOAD_CONSTANT, line_friction
-from gear_vib_node.model.geometry import centre_geometry
-from gear_vib_node.model.potential_energy import SIG, W_HI, W_LO
+from gear_vib_node.model.geometry import centre_geometry, geometry_of
+from gear_vib_node.model.pe_lines import SIG, W_HI, W_LO
 
 QUIET = {"model.friction": False, "model.fractal": False}
 

@@ -217,9 +217,7 @@ def test_topics_and_echo_tools(ros):
                 continue
             line = next(ln for ln in top.stdout.splitlines() if ln.startswith(node.topic(name)))
             assert spec.type in line
-            from gear_vib_node.config.params import QOS_DEFAULTS
-
-            assert f"QoS {QOS_DEFAULTS[spec.qos_key][0]}" in line
+            assert f"QoS {spec.qos[0]}" in line
         diag = subprocess.run([*cli, "echo", "/diagnostics", "--count", "1", "--wait", "20"],
                               capture_output=True, text=True, timeout=60)
         assert diag.returncode == 0 and "realtime_factor_achieved=" in diag.stdout
@@ -313,7 +311,7 @@ def test_the_node_runs_a_scenario_and_its_condition_shows_the_values(listener, t
     at 2.1 s. What did arrive live must be those same rows, up to the last chunk."""
     from std_msgs.msg import Float64MultiArray
 
-    from gear_vib_node.recording import load
+    from gear_vib_node.recording.reader import load
 
     path = tmp_path / "s.yaml"
     path.write_text("end: stop\nsteps:\n  - at: 0.0\n    set: {operating.speed_rpm: 600}\n"

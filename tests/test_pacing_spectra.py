@@ -114,6 +114,7 @@ def test_the_pipeline_and_the_recorder_threads_carry_their_names_in_the_os(tmp_p
     names itself as it starts."""
     from gear_vib_node.config.params import Params
     from gear_vib_node.contract.runmeta import RunMeta
+    from gear_vib_node.host.threads import COMPUTE_THREAD, PUBLISH_THREAD
     from gear_vib_node.numerics.simulation import Simulation
     from gear_vib_node.recording.writer import (
         RECORDER_THREAD,
@@ -122,7 +123,7 @@ def test_the_pipeline_and_the_recorder_threads_carry_their_names_in_the_os(tmp_p
         RecordOptions,
     )
     from gear_vib_node.runtime.outlets import topic_qos
-    from gear_vib_node.runtime.pipeline import COMPUTE_THREAD, PUBLISH_THREAD, LiveParams, Pipeline
+    from gear_vib_node.runtime.pipeline import LiveParams, Pipeline
 
     params = Params.resolve(overrides={"realtime.factor": 0.0, "output.chunk_s": 0.01})
     recorder = BackgroundRecorder(McapRecorder(tmp_path / "x.mcap", RecordOptions.of(params),

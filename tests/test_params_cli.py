@@ -14,17 +14,12 @@ from pathlib import Path
 
 import pytest
 
-from gear_vib_node.config.params import (
-    SCHEMA,
-    ParamError,
-    Params,
-    flatten,
-    load_yaml,
-    parse_assignment,
-    suggest,
-    unflatten,
-)
+from gear_vib_node.config.files import load_yaml
+from gear_vib_node.config.keys import SCHEMA
+from gear_vib_node.config.params import Params, suggest
 from gear_vib_node.config.presets import DEFAULT_PRESET, PRESETS
+from gear_vib_node.errors import ParamError
+from gear_vib_node.schema.tree import flatten, parse_assignment, unflatten
 
 EXIT_USAGE = 2
 AMPS = "operating.speed_fluctuation_amplitudes"

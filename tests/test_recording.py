@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_vib_node.recording import RecordingError, load
-from gear_vib_node.recording.reader import decode_multiarray
+from gear_vib_node.contract.wire import decode_multiarray
+from gear_vib_node.recording.reader import RecordingError, load
 from gear_vib_node.recording.tools import info, recover
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -221,7 +221,7 @@ def test_recover_refuses_to_overwrite(offline, tmp_path):
 
 
 def test_iterator_yields_every_chunk(offline):
-    from gear_vib_node.recording import iter_chunks
+    from gear_vib_node.recording.reader import iter_chunks
 
     msgs = list(iter_chunks(offline, topics=["/dte"]))
     t = np.concatenate([m.columns()["t"] for m in msgs])

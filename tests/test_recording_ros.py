@@ -14,8 +14,8 @@ import numpy as np
 from ros_support import NodeProcess, table
 from test_recording import assert_same_as_loader, read_with_mcap_ros2, read_with_rosbags
 
-from gear_vib_node.recording import load
-from gear_vib_node.recording.reader import decode_multiarray, iter_records
+from gear_vib_node.contract.wire import decode_multiarray
+from gear_vib_node.recording.reader import iter_records, load
 
 FS = 51200.0
 

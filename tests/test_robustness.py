@@ -27,17 +27,18 @@ import pytest
 import gear_vib_node
 from gear_vib_node.batch.sweep import Axis, SweepSettings, read_results, run_sweep
 from gear_vib_node.cli import main
-from gear_vib_node.config.params import SCHEMA, ParamError, Params, load_yaml
+from gear_vib_node.config.files import load_yaml
+from gear_vib_node.config.keys import SCHEMA
+from gear_vib_node.config.params import Params
 from gear_vib_node.contract.channels import CHANNELS
 from gear_vib_node.contract.runmeta import RunMeta
-from gear_vib_node.errors import UserError
+from gear_vib_node.errors import ParamError, UserError
 from gear_vib_node.host import process as heap
-from gear_vib_node.model.equations import geometry_of
 from gear_vib_node.model.equilibrium import NoEquilibriumError
 from gear_vib_node.model.feasibility import check as feasibility_check
+from gear_vib_node.model.geometry import geometry_of
 from gear_vib_node.numerics.simulation import Simulation
-from gear_vib_node.recording import RecordingError, load
-from gear_vib_node.recording.reader import array_message
+from gear_vib_node.recording.reader import RecordingError, array_message, load
 from gear_vib_node.recording.tools import info
 from gear_vib_node.runtime import offline
 from gear_vib_node.runtime.outlets import NpzOutlet

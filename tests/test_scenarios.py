@@ -162,7 +162,7 @@ def test_the_torque_balances_on_average_with_the_random_load():
     sim.skip(0.3)
     c = sim.run_for(2.0)
     noise = RandomLoad.of(params).at(c.t)
-    from gear_vib_node.model.equations import geometry_of
+    from gear_vib_node.model.geometry import geometry_of
 
     geo = geometry_of(params)
     load = (params["operating.pinion_torque"] + noise) * Z2 / Z1

@@ -14,7 +14,7 @@ from scipy import integrate
 from gear_vib_node.cli import main
 from gear_vib_node.config.params import Params
 from gear_vib_node.model import tooth as T  # noqa: N812 - the module, short
-from gear_vib_node.model.potential_energy import mesh_stiffness_curve
+from gear_vib_node.model.pe_tables import mesh_stiffness_curve
 
 PE = {"mesh.stiffness_model": "potential_energy"}
 # ROSS's gear element test (petrobras/ross, ross/tests/test_gear_element.py, 2.3.0)
@@ -194,7 +194,7 @@ def test_tooth_identity_over_the_hunting_period():
     # one sample per mesh cycle, a tenth of a cycle after each tooth enters
     t = (np.arange(3 * hunting) + 0.1) * tm
     _, values = sim.sample(t)
-    from gear_vib_node.contract.channels import OUTPUTS
+    from gear_vib_node.model.outputs import OUTPUTS
 
     pin = values[:, OUTPUTS.index("tooth_pinion")].astype(int)
     gear = values[:, OUTPUTS.index("tooth_gear")].astype(int)
@@ -227,7 +227,7 @@ def test_pe_run_is_chunk_invariant_and_balances_the_torque():
     slow = {**PE, "model.friction": False, "model.fractal": False,
             "operating.speed_rpm": 30.0}
     params = Params.resolve(overrides=slow)
-    from gear_vib_node.model.equations import geometry_of
+    from gear_vib_node.model.geometry import geometry_of
 
     geo = geometry_of(params)
     _, c = run(slow, duration=4 * 60 / (30 * 23), transient=0.3)

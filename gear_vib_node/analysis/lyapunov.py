@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gear_vib_node.config.params import Params
-from gear_vib_node.model.equations import N_DOF, N_STATE
+from gear_vib_node.model.slots import N_DOF, N_STATE
 from gear_vib_node.numerics.dopri5 import VELOCITY_SCALE
 from gear_vib_node.numerics.simulation import Simulation
 

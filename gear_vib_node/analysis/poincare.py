@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from gear_vib_node.contract.channels import OUTPUTS
+from gear_vib_node.model.outputs import OUTPUTS
 from gear_vib_node.numerics.simulation import Simulation
 
 # the section's two coordinates, looked up by name so that a reordering of OUTPUTS holds

@@ -5,8 +5,8 @@ Nominal geometry: the centres at their nominal distance, no vibration, the pinio
 the only variable. The contact-line model gives k_u times the contact-line length; the
 potential-energy model the sum of its pairs (model/potential_energy.py). With a tooth
 fault the curves span one revolution of the faulty gear (the gear's, if both carry one),
-beside the same pair healthy; flank gaps (spall, pitting, wear) make the stiffness the
-secant one at the nominal mesh force. Numerics only.
+beside the same pair healthy; missing flank material makes the stiffness the secant one
+at the nominal mesh force. Numerics only.
 """
 
 from __future__ import annotations
@@ -18,22 +18,18 @@ from pathlib import Path
 
 import numpy as np
 
-from gear_vib_node.config.params import SCHEMA, Params
-from gear_vib_node.model.equations import (
-    P,
-    geometry_of,
+from gear_vib_node.config.params import Params
+from gear_vib_node.model import faults
+from gear_vib_node.model.geometry import geometry_of
+from gear_vib_node.model.packing import (
     iso_mean_stiffness,
     mean_mesh_stiffness,
     nominal_mesh_force,
     pack,
 )
-from gear_vib_node.model.faults import TOOTH_FAULT_KEYS, fault_names, faulty_gears
-from gear_vib_node.model.potential_energy import (
-    NO_PAIR,
-    has_flank_gaps,
-    mesh_stiffness_curve,
-    pair_geometry,
-)
+from gear_vib_node.model.pair import pair_geometry
+from gear_vib_node.model.pe_tables import NO_PAIR, has_flank_gaps, mesh_stiffness_curve
+from gear_vib_node.model.slots import P
 from gear_vib_node.model.stiffness import MAX_LINES, contact_lines
 from gear_vib_node.model.tooth import hertz_stiffness
 
@@ -78,7 +74,7 @@ def stiffness_report(params: Params, points: int = 200, revolution: bool = False
     """Both models over one mesh period (``points`` per period) or one pinion revolution;
     with a tooth fault, over one revolution of the faulty gear, beside the healthy pair."""
     pe_params = params.updated({"mesh.stiffness_model": "potential_energy"})
-    gears = faulty_gears(params)
+    gears = faults.faulty_gears(params)
     z1, z2 = params["gear.teeth_pinion"], params["gear.teeth_gear"]
     over = gears[-1] if gears else "pinion"
     cycles = (z2 if over == "gear" else z1) if gears or revolution else 1
@@ -95,14 +91,14 @@ def stiffness_report(params: Params, points: int = 200, revolution: bool = False
         sound = mesh_stiffness_curve(_healthy(pe_params), points, cycles, load)
         report.healthy = sound["total"]
         report.figures["fault"] = _largest_drop(report, sound["pairs"], z1, z2, load)
-        report.figures["fault"]["faults"] = fault_names(params)
+        report.figures["fault"]["faults"] = faults.tooth_fault_names(params)
         report.figures["fault"]["secant"] = has_flank_gaps(pack(pe_params).mesh)
     return report
 
 
 def _healthy(params: Params) -> Params:
     """The set with every tooth fault severity at zero."""
-    return params.updated({k: SCHEMA[k].default for k in TOOTH_FAULT_KEYS})
+    return params.updated(faults.healthy_values())
 
 
 def _largest_drop(r: StiffnessReport, sound_pairs: np.ndarray, z1: int, z2: int,

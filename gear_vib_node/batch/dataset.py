@@ -38,9 +38,12 @@ from typing import Any
 
 import numpy as np
 
-from gear_vib_node.config.params import SCHEMA, TOOTH_FAULTS, Params, flatten, suggest
+from gear_vib_node.config.keys import SCHEMA
+from gear_vib_node.config.params import Params, suggest
 from gear_vib_node.contract.channels import CONDITION_KEYS
 from gear_vib_node.errors import ParamError, UserError, shorten
+from gear_vib_node.model import faults
+from gear_vib_node.schema.tree import flatten
 
 SPEC_KEYS = ("base", "factors", "replicates", "duration_s", "transient_s", "start_time",
              "topics", "channels", "format")
@@ -191,7 +194,7 @@ class DatasetSpec:
     @classmethod
     def of(cls, raw: dict, source: Path) -> DatasetSpec:
         """A spec from its mapping; paths in it are relative to ``source``'s folder."""
-        from gear_vib_node.config.params import _check_record_topics
+        from gear_vib_node.config.rules import _check_record_topics
         from gear_vib_node.contract.runmeta import parse_start_time
         from gear_vib_node.runtime.resources import check_duration
 
@@ -399,11 +402,7 @@ def _labels(params: Params, spec: DatasetSpec, values: Sequence[Any]) -> dict[st
 
 def fault_label(params: Params) -> str:
     """The fault kinds present, joined by ``+`` (``healthy`` when none)."""
-    kinds = [kind for kind, key in TOOTH_FAULTS.items()
-             if params[key] or (kind == "breakage" and params["fault.missing_tooth"])]
-    if params["fault.pinion_eccentricity_um"] or params["fault.gear_eccentricity_um"]:
-        kinds.append("runout")
-    return "+".join(kinds) or "healthy"
+    return faults.label(params)
 
 
 # ---- one member (runs in a Dask worker) ------------------------------------------------

@@ -190,7 +190,7 @@ def evaluate_point(params_json: str, axes_keys: Sequence[str], point: Point,
     """
     from gear_vib_node.analysis.poincare import detect_period, distinct_points
     from gear_vib_node.config.params import Params
-    from gear_vib_node.contract.channels import OUTPUTS
+    from gear_vib_node.model.outputs import OUTPUTS
     from gear_vib_node.numerics.simulation import Simulation
 
     overrides = {axes_keys[0]: point.value}
@@ -402,7 +402,9 @@ def read_results(path: str | Path) -> list[dict[str, str]]:
 def axes_from_args(params: Iterable[str], starts: Iterable[float], stops: Iterable[float],
                    steps: Iterable[float]) -> list[Axis]:
     """Axes from repeated --param/--start/--stop/--step options."""
-    from gear_vib_node.config.params import SCHEMA, ParamError, suggest
+    from gear_vib_node.config.keys import SCHEMA
+    from gear_vib_node.config.params import suggest
+    from gear_vib_node.errors import ParamError
 
     params, starts, stops, steps = map(list, (params, starts, stops, steps))
     if not 1 <= len(params) <= 2 or not len(params) == len(starts) == len(stops) == len(steps):

@@ -85,7 +85,7 @@ DEFAULT_PRESET = "mo2025_table2"
 
 def preset_values(name: str | None) -> dict[str, Any]:
     """The overrides a preset applies on top of the schema defaults."""
-    from gear_vib_node.config.params import ParamError
+    from gear_vib_node.errors import ParamError
 
     name = name or DEFAULT_PRESET
     if name not in PRESETS:

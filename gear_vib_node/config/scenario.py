@@ -35,9 +35,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from gear_vib_node.config.params import SCHEMA, Params, flatten, suggest
+from gear_vib_node.config.keys import SCHEMA
+from gear_vib_node.config.params import Params, suggest
 from gear_vib_node.errors import ParamError, shorten
 from gear_vib_node.model.feasibility import check as feasible
+from gear_vib_node.schema.tree import flatten
 
 ENDS = ("hold", "loop", "stop")
 MAX_STEPS = 10_000

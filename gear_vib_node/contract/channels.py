@@ -1,98 +1,52 @@
 """The channel vocabulary shared by npz, ROS arrays, MCAP and plots.
 
-Each channel has a name, a unit and a description. This module owns the list: the
-compiled model fills the channels (less ``t``) in the order of ``OUTPUTS``, which it
-imports from here, and a layout label such as ``t[s],dte_loa[m]`` is made here.
-Channels are only ever added, never renamed. Pure Python: no numba, no ROS.
+Each channel has a name, a unit and a description. The model's own channels come from
+model/outputs.py (the compiled model fills them, less ``t``, in that order); this module
+adds the time column, the condition's (the ground truth), the tachometer's and the
+sensors', and makes the layout labels such as ``t[s],dte_loa[m]``. Channels are only
+ever added, never renamed. Pure Python: no numba, no ROS.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from gear_vib_node.model import faults
+from gear_vib_node.model.outputs import MODEL_CHANNELS, OUTPUTS
+from gear_vib_node.schema.channel import Channel
 
-
-@dataclass(frozen=True)
-class Channel:
-    """One named signal: unit (SI) and what it is."""
-
-    name: str
-    unit: str
-    description: str
-
+__all__ = ["CHANNELS", "CONDITION", "CONDITION_KEYS", "OUTPUTS", "SENSOR", "Channel"]
 
 CHANNELS: dict[str, Channel] = {
     c.name: c
-    for c in [
-        Channel("t", "s", "simulation time of the sample; t = 0 at the start of the run"),
-        Channel("dte_loa", "m", "dynamic transmission error delta_L along the line of action "
-                "(includes the backlash: contact when dte_loa > backlash)"),
-        Channel("dte_oloa", "m", "relative displacement delta_O off the line of action "
-                "(the sliding direction)"),
-        Channel("dte_loa_rate", "m/s", "rate of dte_loa, for phase portraits"),
-        Channel("mesh_force", "N", "normal mesh force F_m (positive on the drive flank)"),
-        Channel("friction_force", "N", "net sliding friction force F_f along the sliding "
-                "direction, summed over the tooth pairs"),
-        Channel("mesh_stiffness", "N/m", "instantaneous mesh stiffness k_m"),
-        Channel("backlash", "m", "total backlash b_t = b0 + Delta_b cos(beta) + Delta_b_f"),
-        Channel("fractal_backlash", "m", "fractal part Delta_b_f of the backlash"),
-        Channel("contact_pairs", "1", "number of tooth pairs in the zone of action"),
-        Channel("mu", "1", "friction coefficient, averaged along the contact lines"),
-        Channel("drive_torque", "N*m", "torque the drive must supply to the pinion "
-                "(mesh + friction + inertia)"),
-        Channel("centre_distance", "m", "instantaneous centre distance d"),
-        Channel("pressure_angle", "rad", "working transverse pressure angle a_n"),
-        Channel("acc_x1", "m/s^2", "pinion acceleration, x"),
-        Channel("acc_y1", "m/s^2", "pinion acceleration, y"),
-        Channel("acc_z1", "m/s^2", "pinion acceleration, z (axial)"),
-        Channel("acc_x2", "m/s^2", "gear acceleration, x"),
-        Channel("acc_y2", "m/s^2", "gear acceleration, y"),
-        Channel("acc_z2", "m/s^2", "gear acceleration, z (axial)"),
-        Channel("acc_theta2", "rad/s^2", "gear angular acceleration (clockwise positive)"),
-        Channel("angle_pinion", "rad", "pinion rotation angle theta1, unwrapped (0 at t = 0)"),
-        Channel("angle_gear", "rad", "gear rotation angle theta2 = theta1 Z1/Z2 + u2/R2b, "
-                "unwrapped, clockwise positive"),
-        Channel("speed_pinion", "rad/s", "pinion angular speed"),
-        Channel("speed_gear", "rad/s", "gear angular speed (clockwise positive)"),
-        Channel("tooth_pinion", "1", "index of the pinion tooth in the pair that entered the "
-                "zone of action first of those in contact (tooth 0 enters at t = 0); -1 "
-                "when no pair is in contact"),
-        Channel("tooth_gear", "1", "index of the gear tooth in that pair (gear tooth 0 meets "
-                "pinion tooth 0 at t = 0); -1 when no pair is in contact"),
-    ]
+    for c in (Channel("t", "s", "simulation time of the sample; t = 0 at the start of the "
+                      "run"), *MODEL_CHANNELS)
 }
-
-# the model's output slots: every channel but the time column, in this order
-OUTPUTS: tuple[str, ...] = tuple(CHANNELS)[1:]
 
 # The ground truth of a chunk (the condition topic, the npz's condition table): channel
 # name -> the parameter whose value in force it carries: the operating point, the
-# roughness and every live fault key (so nothing that can change while a run goes on is
-# left out). Units and meanings are the schema's.
-def _condition_keys() -> dict[str, str]:
-    from gear_vib_node.config.params import SCHEMA
-
-    keys = {"speed_rpm": "operating.speed_rpm", "pinion_torque": "operating.pinion_torque",
-            "ra_um": "surface.ra_um"}
-    keys.update({k.removeprefix("fault."): k for k, p in SCHEMA.items()
-                 if k.startswith("fault.") and p.live})
-    return keys
-
-
-CONDITION_KEYS: dict[str, str] = _condition_keys()
+# roughness and every fault kind's live key (so nothing that can change while a run goes
+# on is left out), each in its key's unit.
+OPERATING_CONDITION = (
+    Channel("speed_rpm", "rpm", "operating.speed_rpm in force: the mean pinion speed (a "
+            "ramp's value in its course)"),
+    Channel("pinion_torque", "N*m", "operating.pinion_torque in force: the nominal input "
+            "torque (a ramp's value in its course)"),
+    Channel("ra_um", "um", "surface.ra_um in force: the roughness Ra"),
+)
+_OPERATING_KEYS = ("operating.speed_rpm", "operating.pinion_torque", "surface.ra_um")
 
 
-def _condition_channels() -> dict[str, Channel]:
-    from gear_vib_node.config.params import SCHEMA
+def _condition() -> tuple[dict[str, str], dict[str, Channel]]:
+    keys = dict(zip((c.name for c in OPERATING_CONDITION), _OPERATING_KEYS, strict=True))
+    channels = {"t": CHANNELS["t"], **{c.name: c for c in OPERATING_CONDITION}}
+    for p in faults.condition_keys():
+        name = p.key.removeprefix("fault.")
+        keys[name] = p.key
+        channels[name] = Channel(name, "1" if p.unit in ("-", "") else p.unit,
+                                 f"{p.key} in force: {p.description}")
+    return keys, channels
 
-    out = {"t": CHANNELS["t"]}
-    for name, key in CONDITION_KEYS.items():
-        spec = SCHEMA[key]
-        out[name] = Channel(name, "1" if spec.unit in ("-", "") else spec.unit,
-                            f"{key} in force: {spec.description}")
-    return out
 
-
-CONDITION: dict[str, Channel] = _condition_channels()
+CONDITION_KEYS, CONDITION = _condition()
 
 
 def condition_row(params, t: float, in_force: dict[str, float] | None = None
@@ -103,6 +57,11 @@ def condition_row(params, t: float, in_force: dict[str, float] | None = None
     over = in_force or {}
     return [t] + [float(over.get(name, params[key])) for name, key in CONDITION_KEYS.items()]
 
+
+# where an accelerometer may sit (sensor.locations): on a bearing of the housing or on a
+# body, along x, y or z
+SENSOR_LOCATIONS = ("pinion_bearing", "gear_bearing", "pinion", "gear")
+SENSOR_PLACES = tuple(f"{loc}.{axis}" for loc in SENSOR_LOCATIONS for axis in "xyz")
 
 # The tachometer (tacho.py): its sampled pulse trains, and the table of its pulses
 TACHO: dict[str, Channel] = {
@@ -124,8 +83,6 @@ PULSES: dict[str, Channel] = {
 def _sensor_channels() -> dict[str, Channel]:
     """The sensor topic's columns: t, then per accelerometer (measurement/chain.py) its
     reading in m/s^2 (named after its place, pinion_bearing_y) and in volts (_v)."""
-    from gear_vib_node.config.params import SENSOR_PLACES
-
     out = {"t": Channel("t", "s", "simulation time of the sensor sample: every "
                         "sensor.decimation-th output sample, k / output.sample_rate_hz")}
     for place in SENSOR_PLACES:

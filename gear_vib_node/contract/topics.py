@@ -22,8 +22,18 @@ import yaml
 
 from gear_vib_node.contract.channels import CHANNELS, label
 
-MSGS_DOC = Path(__file__).resolve().parents[2] / "msgs_doc"
-# the summary topic's rows, in order (viewing.py computes them)
+
+def msgs_doc_dir() -> Path:
+    """The contract's folder: ``msgs_doc/`` at the top of a source checkout (the
+    repository's contract), else the copy an installed wheel carries as package data
+    (``gear_vib_node/msgs_doc``)."""
+    package = Path(__file__).resolve().parents[1]
+    checkout = package.parent / "msgs_doc"
+    return checkout if (checkout / "topics.yaml").exists() else package / "msgs_doc"
+
+
+MSGS_DOC = msgs_doc_dir()
+# the summary topic's rows, in order (runtime/views.py computes them)
 STATISTICS = ("rms", "peak", "peak_to_peak", "crest_factor", "kurtosis")
 TOPICS_FILE = MSGS_DOC / "topics.yaml"
 
@@ -39,6 +49,7 @@ class TopicSpec:
     description: str
     channels: tuple[str, ...] = ()
     keys: tuple[tuple[str, str], ...] = ()
+    qos: tuple[str, int] | None = None  # default (reliability, depth); None: /clock's own
 
     @property
     def qos_key(self) -> str:
@@ -70,8 +81,8 @@ def load_topics(path: Path = TOPICS_FILE) -> dict[str, TopicSpec]:
     """Read the contract; topic name -> spec, in file order."""
     if not path.exists():
         raise FileNotFoundError(
-            f"{path}: the topic contract is missing (the node runs from a source checkout "
-            "installed with `pip install -e .`)")
+            f"{path}: the topic contract is missing (the package ships it as data; "
+            "reinstall with `pip install .`)")
     doc: dict[str, Any] = yaml.safe_load(path.read_text())
     specs = {}
     for name, t in doc["topics"].items():
@@ -79,8 +90,15 @@ def load_topics(path: Path = TOPICS_FILE) -> dict[str, TopicSpec]:
             name=name, type=t["type"], kind=t["kind"], rate=" ".join(str(t["rate"]).split()),
             description=" ".join(str(t["description"]).split()),
             channels=tuple(t.get("channels", ())),
-            keys=tuple((k, str(v)) for k, v in (t.get("keys") or {}).items()))
+            keys=tuple((k, str(v)) for k, v in (t.get("keys") or {}).items()),
+            qos=(t["qos"]["reliability"], int(t["qos"]["depth"])) if "qos" in t else None)
     return specs
+
+
+def qos_defaults() -> dict[str, tuple[str, int]]:
+    """The documented QoS of every topic that has one: qos key -> (reliability, depth).
+    The schema's qos.<key>.* parameters take their defaults from here."""
+    return {spec.qos_key: spec.qos for spec in load_topics().values() if spec.qos}
 
 
 WAVEFORM = "waveform/{topic}/{channel}"  # msgs_doc's name of every waveform topic
@@ -120,6 +138,15 @@ def published_topics(params, has_sensors: bool) -> dict[str, TopicSpec]:
         name, _, channel = waveform_topic(entry)
         out[name] = replace(load_topics()[WAVEFORM], name=name, channels=(channel,))
     return out
+
+
+def waveform_choices(sensor_columns: list[str]) -> list[str]:
+    """Every allowed entry of view.waveforms: topic.channel of the sample streams, the
+    sensor's columns and the spectrum's channels (not their t or frequency columns)."""
+    out = [f"{name}.{c}" for name, s in load_topics().items()
+           if s.kind in ("samples", "spectrum") for c in s.channels
+           if c not in ("t", "frequency")]
+    return out + [f"sensor.{c}" for c in sensor_columns]
 
 
 def epoch_text(path: Path = TOPICS_FILE) -> str:

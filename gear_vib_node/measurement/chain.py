@@ -13,14 +13,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gear_vib_node.config.params import SENSOR_LISTS, Params
-from gear_vib_node.contract.channels import OUTPUTS, sensor_columns
+from gear_vib_node.config.keys.measurement import SENSOR_LISTS
+from gear_vib_node.config.params import Params
+from gear_vib_node.contract.channels import sensor_columns
 from gear_vib_node.jit import kernel
 from gear_vib_node.measurement.acquisition import PASSBAND, Adc, Daq
 from gear_vib_node.measurement.filters import Sos, pad_sections
 from gear_vib_node.measurement.housing import AXES, Housing, drive_at
 from gear_vib_node.measurement.sensor import Accelerometer, G, sensor_sections
-from gear_vib_node.model.equations import N_STATE
+from gear_vib_node.model.outputs import OUTPUTS
+from gear_vib_node.model.slots import N_STATE
 
 BEARINGS = {"pinion_bearing": 0, "gear_bearing": 1}
 BODY_CHANNELS = {"pinion": ("acc_x1", "acc_y1", "acc_z1"), "gear": ("acc_x2", "acc_y2",

@@ -31,7 +31,7 @@ import numpy as np
 from scipy import signal
 
 from gear_vib_node.jit import kernel
-from gear_vib_node.model.equations import support_constants
+from gear_vib_node.model.packing import support_constants
 
 AXES = ("x", "y", "z")
 

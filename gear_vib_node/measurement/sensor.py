@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import signal
 
-from gear_vib_node.config.params import SENSOR_PLACES
+from gear_vib_node.contract.channels import SENSOR_PLACES
 from gear_vib_node.jit import kernel
 from gear_vib_node.measurement.filters import Sos, pad_sections
 from gear_vib_node.measurement.housing import bilinear_prewarped

@@ -11,102 +11,39 @@ line of action (delta_L) and off it (delta_O):
 Q = -F_m grad(delta_L) - F_f grad(delta_O), plus the friction moment on the gear.
 ``mesh_projection`` is the one place those gradients are derived.
 
-``pack`` turns validated Params into ``Packed``, the arrays the kernels read: the scalar
-vector ``p`` (its slots are the members of ``P``), the fractal backlash's table and the
-speed harmonics. Everything here is numerics: no ROS, no I/O.
+Everything here is numerics: no ROS, no I/O, no parameter keys (model/packing.py turns
+a parameter set into the arrays read here).
 """
 
 from __future__ import annotations
 
-import functools
-import math
-from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
 
-from gear_vib_node.config.params import SCHEMA, Params
-from gear_vib_node.contract.channels import OUTPUTS
 from gear_vib_node.jit import kernel
 from gear_vib_node.model.backlash import (
     centre_backlash,
     fractal_lookup,
-    fractal_table,
-    fractal_waves,
 )
 from gear_vib_node.model.friction import (
-    BK_LOAD_CONSTANT,
     MAX_POINTS_PER_LINE,
     N_PT_ROWS,
-    bk_prefactor,
     line_friction,
 )
-from gear_vib_node.model.geometry import Geometry, centre_geometry, involute
-from gear_vib_node.model.potential_energy import (
+from gear_vib_node.model.geometry import centre_geometry
+from gear_vib_node.model.pe_lines import (
     ENTRY,
     KLINE,
     N_LINE_ROWS,
     SIG,
     W_HI,
     W_LO,
-    MeshTables,
-    build_tables,
-    empty_tables,
     pe_lines,
     pe_lines_whole,
-    whole_teeth,
 )
-from gear_vib_node.model.stiffness import (
-    MAX_LINES,
-    contact_lines,
-    iso6336_c_gamma_alpha,
-    unit_stiffness,
-)
-
-GRAVITY = 9.80665  # m/s^2
-N_STATE = 14
-N_DOF = 7
-
-# Slots of the packed scalar vector p, in order. The names say what each holds; the
-# comment of ``pack`` gives the units. The INV_ slots hold reciprocals (and LOAD_NU
-# BK_LOAD_CONSTANT / nu0), so that the right-hand side multiplies where it would divide
-# by a parameter: a division is a dozen cycles the next stage of a step waits on.
-P = IntEnum("P", [
-    "R1B", "R2B", "RBSUM", "CX0", "CY0", "D0", "ALPHA_T", "INV_AT", "COS_AT", "SIN_AT",
-    "COS_B0", "SIN_B0", "COSB", "SINB", "SIGNB", "TAN_BB", "COS_BB", "PBT", "WIDTH", "SQ1O",
-    "SQ2O", "Z1", "RATIO", "PRESENT", "M1", "M2", "GEAR_MASS_EQ", "J1", "J2", "KXY", "KZ",
-    "CXY1", "CZ1", "CXY2", "CZ2", "KU", "CM", "B0", "RA", "FRACTAL", "FRICTION",
-    "BKPREF", "VMIN", "MUMIN", "MUMAX", "G", "OMEGA1", "TH1REF", "TREF", "FLUCTW",
-    "T2", "MEANK", "PE", "Z2", "ECC", "E1", "PHI1", "E2", "PHI2", "PE_WHOLE", "NOISE_T0",
-    "NOISE_DT", "INV_M1", "INV_M2", "INV_MEQ", "INV_R2B", "INV_TAN_BB", "INV_COS_BB",
-    "LOAD_NU", "INV_VEPS", "INV_PBT",
-], start=0)
-N_PARAM = len(P)
-
-# Slots of the per-sample output vector: the channels of signals.OUTPUTS, in order
-OUT = IntEnum("OUT", [name.upper() for name in OUTPUTS], start=0)
-N_AUX = len(OUT)
-
-
-class Packed(NamedTuple):
-    """What the kernels read of a parameter set: ``p`` (N_PARAM scalars, slots ``P``),
-    ``fractal`` (the W-M sum of backlash.fractal_waves tabulated over one mesh cycle,
-    3 x N+1: backlash.fractal_table),
-    ``speed`` (2 x H: relative amplitudes and phases of the pinion speed harmonics),
-    ``mesh`` (the potential-energy stiffness tables, or dummies), ``motion`` (4 x S: the
-    pinion's speed profile, segments of start time s, speed rad/s, acceleration rad/s^2
-    and angle rad at their start; none: the constant speed OMEGA1), ``load`` (3 x S: the
-    gear's load torque profile, segments of start time s, torque N*m and its rate N*m/s;
-    none: the constant T2) and ``noise`` (the random load on the gear, N*m: sample j is
-    at (NOISE_T0 + j) NOISE_DT, NOISE_T0 a whole number; empty: none)."""
-
-    p: np.ndarray
-    fractal: np.ndarray
-    speed: np.ndarray
-    mesh: MeshTables
-    motion: np.ndarray = np.zeros((4, 0))
-    load: np.ndarray = np.zeros((3, 0))
-    noise: np.ndarray = np.zeros(0)
+from gear_vib_node.model.slots import OUT, P
+from gear_vib_node.model.stiffness import MAX_LINES, contact_lines
 
 
 class Workspace(NamedTuple):
@@ -114,7 +51,7 @@ class Workspace(NamedTuple):
     line position, face span, stiffness, entry count, the pair's share of the mean load
     per length and that share's logarithm; and friction's quadrature points (``pts``,
     friction.N_PT_ROWS rows). ``lines`` holds the per-pair quantities the stiffness
-    kernels find, one row each (potential_energy.SIG, W_LO, W_HI, KLINE, ENTRY): one
+    kernels find, one row each (pe_lines.SIG, W_LO, W_HI, KLINE, ENTRY): one
     array to pass to the called potential-energy kernels, not five. Kernels take its
     rows where they read them, and no field is a view of it: views would come apart in a
     pickle."""
@@ -130,194 +67,6 @@ def workspace() -> Workspace:
     per_line = [np.zeros(MAX_LINES) for _ in range(len(Workspace._fields) - 2)]
     return Workspace(np.zeros((N_LINE_ROWS, MAX_LINES)), *per_line,
                      np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)))
-
-
-def geometry_of(params: Params) -> Geometry:
-    """Nominal geometry (SI) from the parameters."""
-    return Geometry(
-        z1=params["gear.teeth_pinion"],
-        z2=params["gear.teeth_gear"],
-        mn=params["gear.module_mm"] * 1e-3,
-        beta=math.radians(params["gear.helix_angle_deg"]),
-        alpha_n=math.radians(params["gear.pressure_angle_deg"]),
-        width=params["gear.face_width_mm"] * 1e-3,
-        ha=params["gear.addendum_factor"],
-        beta0=math.radians(params["gear.centre_line_angle_deg"]),
-    )
-
-
-def iso_mean_stiffness(params: Params) -> float:
-    """ISO 6336-1 Method B mean mesh stiffness c_gamma_alpha * L (N/m)."""
-    geo = geometry_of(params)
-    c = iso6336_c_gamma_alpha(geo, params["mesh.iso_cm"], params["mesh.iso_cr"],
-                              params["mesh.iso_cb"])
-    return c * 1e9 * geo.width
-
-
-def nominal_mesh_force(p: np.ndarray) -> float:
-    """The static mesh force (N) along the line of action that carries the load torque:
-    T2 / (r_b2 cos beta); ``p`` the packed parameter vector."""
-    return abs(p[P.T2]) / (p[P.R2B] * p[P.COSB])
-
-
-def mean_mesh_stiffness(params: Params) -> float:
-    """The mesh stiffness model's mean over a mesh cycle at nominal geometry (N/m): ISO
-    6336-1's c_gamma_alpha L for the contact-line model (and its mean), the mean of the
-    tabulated curve for the potential-energy model."""
-    if params["mesh.stiffness_model"] != "potential_energy":
-        return iso_mean_stiffness(params)
-    return _healthy_pe_mean(_table_key(params, healthy=True))
-
-
-@functools.lru_cache(maxsize=8)
-def _healthy_pe_mean(key: tuple) -> float:
-    """The healthy pair's potential-energy mean over a mesh cycle (faults leave the mean
-    the damping and the static equilibrium are scaled with)."""
-    from gear_vib_node.model.potential_energy import mesh_stiffness_curve
-
-    return float(np.mean(mesh_stiffness_curve(Params(dict(key)), 256)["total"]))
-
-
-def series(k1: float, k2: float) -> float:
-    """Series connection of two springs (N/m)."""
-    return k1 * k2 / (k1 + k2)
-
-
-def support_stiffness_xy(params: Params) -> float:
-    """Lateral support stiffness: bearing and shaft in series (N/m)."""
-    return series(params["supports.bearing_stiffness"], params["supports.shaft_stiffness_xy"])
-
-
-
-def support_constants(params: Params) -> tuple[np.ndarray, np.ndarray]:
-    """The supports as springs and dampers: stiffness (3,) per direction x, y, z (N/m, the
-    same for both bodies) and damping (2, 3) per body (pinion, gear) and direction
-    (N*s/m), c = 2 xi_s sqrt(m k)."""
-    k = np.array([support_stiffness_xy(params)] * 2 + [params["supports.axial_stiffness"]])
-    m = np.array([params["mass.pinion_kg"], params["mass.gear_kg"]])
-    c = 2.0 * params["supports.damping_ratio"] * np.sqrt(np.outer(m, k))
-    return k, c
-
-def pack(params: Params, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
-    """Params -> Packed arrays for the kernels (SI: m, rad, kg, N/m, N*s/m, s).
-
-    ``theta1_ref``/``t_ref`` anchor the prescribed pinion angle, theta1(t_ref) = theta1_ref,
-    so that a live speed change keeps the mesh phase continuous.
-    """
-    geo = geometry_of(params)
-    geo.check()
-    p = np.zeros(N_PARAM)
-    p[P.R1B], p[P.R2B] = geo.r1b, geo.r2b
-    p[P.RBSUM] = geo.r1b + geo.r2b
-    p[P.D0] = geo.d0
-    p[P.CX0], p[P.CY0] = geo.d0 * math.cos(geo.beta0), geo.d0 * math.sin(geo.beta0)
-    p[P.ALPHA_T] = geo.alpha_t
-    p[P.INV_AT] = involute(geo.alpha_t)
-    p[P.COS_AT], p[P.SIN_AT] = math.cos(geo.alpha_t), math.sin(geo.alpha_t)
-    p[P.COS_B0], p[P.SIN_B0] = math.cos(geo.beta0), math.sin(geo.beta0)
-    p[P.COSB], p[P.SINB] = math.cos(geo.beta), math.sin(geo.beta)
-    p[P.SIGNB] = 1.0 if geo.beta > 0.0 else 0.0
-    p[P.TAN_BB], p[P.COS_BB] = math.tan(geo.beta_b), math.cos(geo.beta_b)
-    p[P.PBT] = geo.p_bt
-    p[P.INV_PBT] = 1.0 / geo.p_bt
-    p[P.INV_TAN_BB] = 1.0 / p[P.TAN_BB] if p[P.TAN_BB] > 0.0 else 0.0
-    p[P.INV_COS_BB] = 1.0 / p[P.COS_BB]
-    p[P.WIDTH] = geo.width
-    p[P.SQ1O] = math.sqrt(geo.r1o**2 - geo.r1b**2)
-    p[P.SQ2O] = math.sqrt(geo.r2o**2 - geo.r2b**2)
-    p[P.Z1], p[P.Z2] = geo.z1, geo.z2
-    p[P.RATIO] = geo.z1 / geo.z2
-    p[P.PRESENT] = 1.0 if params["model.kind"] == "present" else 0.0
-    m1, m2 = params["mass.pinion_kg"], params["mass.gear_kg"]
-    j1 = params["mass.pinion_inertia_kgmm2"] * 1e-6
-    j2 = params["mass.gear_inertia_kgmm2"] * 1e-6
-    p[P.M1], p[P.M2], p[P.J1], p[P.J2] = m1, m2, j1, j2
-    p[P.GEAR_MASS_EQ] = j2 / geo.r2b**2  # the gear's inertia as a mass on its base circle
-    # as Python floats: a reciprocal beyond the doubles is inf, without numpy's warning
-    p[P.INV_M1], p[P.INV_M2], p[P.INV_MEQ] = 1.0 / m1, 1.0 / m2, geo.r2b**2 / j2
-    p[P.INV_R2B] = 1.0 / geo.r2b
-    k, c = support_constants(params)
-    p[P.KXY], p[P.KZ] = k[1], k[2]
-    p[P.CXY1], p[P.CZ1] = c[0, 1], c[0, 2]
-    p[P.CXY2], p[P.CZ2] = c[1, 1], c[1, 2]
-    pe = params["mesh.stiffness_model"] == "potential_energy"
-    p[P.PE] = 1.0 if pe else 0.0
-    k_mean = mean_mesh_stiffness(params)
-    # k_u of the cycle-mean stiffness (the static equilibrium's): the model's mean per
-    # metre of mean contact length, so that both models start from their own mean
-    p[P.KU] = unit_stiffness(geo, params["mesh.iso_cm"], params["mesh.iso_cr"],
-                             params["mesh.iso_cb"]) * (
-        k_mean / iso_mean_stiffness(params) if pe else 1.0)
-    p[P.CM] = 2 * params["mesh.damping_ratio"] * math.sqrt(k_mean * p[P.GEAR_MASS_EQ])
-    p[P.B0] = 0.5 * params["gear.backlash_um"] * 1e-6
-    p[P.RA] = params["surface.ra_um"] * 1e-6
-    p[P.FRACTAL] = 1.0 if params["model.fractal"] and params["surface.ra_um"] > 0 else 0.0
-    p[P.FRICTION] = 1.0 if params["model.friction"] else 0.0
-    p[P.BKPREF] = bk_prefactor(params["surface.ra_um"])
-    p[P.VMIN] = params["friction.min_sliding_speed"]
-    p[P.INV_VEPS] = 1.0 / params["friction.sign_speed"]
-    p[P.LOAD_NU] = BK_LOAD_CONSTANT / params["friction.viscosity_cp"]
-    p[P.MUMIN], p[P.MUMAX] = params["friction.mu_min"], params["friction.mu_max"]
-    p[P.G] = GRAVITY if params["model.gravity"] else 0.0
-    p[P.OMEGA1] = 2 * math.pi * params["operating.speed_rpm"] / 60.0
-    p[P.TH1REF], p[P.TREF] = theta1_ref, t_ref
-    p[P.FLUCTW] = 2 * math.pi * params["operating.speed_fluctuation_hz"]
-    p[P.T2] = params["operating.pinion_torque"] * geo.z2 / geo.z1
-    p[P.MEANK] = 1.0 if params["mesh.stiffness_model"] == "mean" else 0.0
-    p[P.E1] = params["fault.pinion_eccentricity_um"] * 1e-6
-    p[P.PHI1] = math.radians(params["fault.pinion_eccentricity_phase_deg"])
-    p[P.E2] = params["fault.gear_eccentricity_um"] * 1e-6
-    p[P.PHI2] = math.radians(params["fault.gear_eccentricity_phase_deg"])
-    p[P.ECC] = 1.0 if p[P.E1] > 0.0 or p[P.E2] > 0.0 else 0.0
-    fractal = fractal_waves(params["surface.fractal_dimension"],
-                            params["surface.fractal_gamma"], params["surface.fractal_ns"],
-                            params["surface.fractal_n_low"], params["surface.fractal_n_high"])
-    lam = list(params["operating.speed_fluctuation_amplitudes"])
-    phi = list(params["operating.speed_fluctuation_phases"])[: len(lam)]
-    phi += [0.0] * (len(lam) - len(phi))
-    sp = np.array([lam, phi], dtype=np.float64).reshape(2, len(lam))
-    tables = mesh_tables(params) if pe else empty_tables()
-    p[P.PE_WHOLE] = 1.0 if pe and whole_teeth(tables) else 0.0
-    return Packed(p, _fractal_table(*fractal), sp, tables)
-
-
-def _fractal_table(counts: np.ndarray, amps: np.ndarray) -> np.ndarray:
-    """The fractal table of a surface, built once per surface (a live update reuses it)."""
-    return _fractal_table_for(tuple(counts), tuple(amps))
-
-
-@functools.lru_cache(maxsize=8)
-def _fractal_table_for(counts: tuple, amps: tuple) -> np.ndarray:
-    return fractal_table(np.array(counts), np.array(amps))  # shared: the kernels only read
-
-
-_TABLE_KEYS = ("gear.", "material.", "mesh.face_slices", "fault.")
-_NOT_TABLE_KEYS = ("fault.pinion_eccentricity", "fault.gear_eccentricity")  # run-out
-
-
-def mesh_tables(params: Params) -> MeshTables:
-    """The potential-energy tables of a parameter set, built once per geometry and tooth
-    damage (a live update that changes no gear, material, slicing or tooth fault key
-    reuses them)."""
-    return _tables_for(_table_key(params))
-
-
-def _table_key(params: Params, healthy: bool = False) -> tuple:
-    """The keys the tables depend on, as a hashable tuple (``healthy``: with every fault
-    severity at zero)."""
-    values = dict(params.values)
-    if healthy:
-        from gear_vib_node.model.faults import TOOTH_FAULT_KEYS
-
-        values.update({k: SCHEMA[k].default for k in TOOTH_FAULT_KEYS})
-    return tuple((k, v if not isinstance(v, list) else tuple(v))
-                 for k, v in sorted(values.items())
-                 if k.startswith(_TABLE_KEYS) and not k.startswith(_NOT_TABLE_KEYS))
-
-
-@functools.lru_cache(maxsize=8)
-def _tables_for(key: tuple) -> MeshTables:
-    return build_tables(Params(dict(key)))[0]
 
 
 @kernel(inline=True)
@@ -465,11 +214,11 @@ def rhs(t, y, m, ws, dydt, aux, channels):
     vdz = y[9] - y[12]
     v2 = y[13]
     present = p[P.PRESENT] > 0.5
-    # the pitch circles' centres: the shafts', moved by any run-out (eccentricity)
+    # the pitch circles' centres: the shafts', moved by any pitch offsets
     gx, gy, gvx, gvy = dx, dy, vdx, vdy
     ecc = p[P.ECC] > 0.5
     if ecc:
-        ox, oy, ovx, ovy = eccentric_offset(th1, om1, u2, v2, p)
+        ox, oy, ovx, ovy = pitch_offset(th1, om1, u2, v2, p)
         gx, gy, gvx, gvy = dx + ox, dy + oy, vdx + ovx, vdy + ovy
     if present:
         d, ca, sa, cb, sb = centre_geometry(gx, gy, p[P.CX0], p[P.CY0], p[P.RBSUM])
@@ -530,7 +279,8 @@ def rhs(t, y, m, ws, dydt, aux, channels):
 
     # dead zone; the contact is unilateral: damping may not make it pull
     c_m = p[P.CM]
-    if pe and k_m <= 0.0:  # every flank point apart (a missing tooth, a deep spall)
+    # every flank point apart: no flank, or missing material deeper than the compression
+    if pe and k_m <= 0.0:
         fm = 0.0
     elif dL > b:
         fm = max(k_m * (dL - b) - gap + c_m * (vL - bdot), 0.0)
@@ -580,7 +330,7 @@ def rhs(t, y, m, ws, dydt, aux, channels):
     if not channels:
         return
 
-    # the transmission error at the shafts: what the contact's delta_L is less the run-out
+    # the transmission error at the shafts: what the contact's delta_L is less the offsets
     dte = dL
     dte_rate = vL
     if ecc:
@@ -612,11 +362,12 @@ def rhs(t, y, m, ws, dydt, aux, channels):
 
 
 @kernel(inline=True)
-def eccentric_offset(th1, om1, u2, v2, p):
-    """(dx, dy, dvx, dvy) (m, m/s): how far the run-outs move the pinion's pitch centre
-    relative to the gear's, in the frame of the centres. The pinion's eccentricity turns
-    with it (counter-clockwise, from its tooth 0 at phi1); the gear's turns with the gear
-    (clockwise, angle theta2 = theta1 Z1/Z2 + u2/R2b, from its tooth 0 at phi2)."""
+def pitch_offset(th1, om1, u2, v2, p):
+    """(dx, dy, dvx, dvy) (m, m/s): how far the pitch offsets (model/damage.PitchOffset)
+    move the pinion's pitch centre relative to the gear's, in the frame of the centres.
+    The pinion's offset turns with it (counter-clockwise, from its tooth 0 at phi1); the
+    gear's turns with the gear (clockwise, angle theta2 = theta1 Z1/Z2 + u2/R2b, from its
+    tooth 0 at phi2)."""
     a1 = th1 + p[P.PHI1]
     th2 = th1 * p[P.RATIO] + u2 / p[P.R2B]
     om2 = om1 * p[P.RATIO] + v2 / p[P.R2B]

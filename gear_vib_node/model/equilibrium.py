@@ -22,19 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gear_vib_node.config.params import ParamError
-from gear_vib_node.model.equations import (
-    N_AUX,
-    N_DOF,
-    N_STATE,
-    OUT,
-    P,
-    Packed,
-    evaluate,
-    load_torque,
-    nominal_mesh_force,
-    workspace,
-)
+from gear_vib_node.errors import ParamError
+from gear_vib_node.model.equations import evaluate, load_torque, workspace
+from gear_vib_node.model.packing import Packed, nominal_mesh_force
+from gear_vib_node.model.slots import N_AUX, N_DOF, N_STATE, OUT, P
 
 NEWTON_ITERATIONS = 50
 FD_STEP_M = 1e-9  # central-difference step of the Jacobian (m)

@@ -6,11 +6,9 @@
   second cost millions of steps (the run would look hung). 1 MHz is 20 times the top of
   the usual 51.2 kHz output and two decades above the Table 2 pair's fastest mode.
 - A static equilibrium exists (model.equilibrium): the teeth can carry the load.
-- Run-out keeps the backlash open: the pinion's and the gear's eccentricities together
-  may not bring the pitch centres so close that the drive and back flanks touch at once
-  (a tight, double-flank mesh, which the model does not describe).
+- The limits each fault kind declares (model/faults/): what the model cannot describe.
 
-Both refusals are ParamErrors that name the key to change.
+Every refusal is a ParamError that name the key to change.
 """
 
 from __future__ import annotations
@@ -19,12 +17,11 @@ import math
 
 import numpy as np
 
-from gear_vib_node.config.params import Params
 from gear_vib_node.errors import ParamError
-from gear_vib_node.model.backlash import centre_backlash
-from gear_vib_node.model.equations import P, pack
+from gear_vib_node.model import faults
 from gear_vib_node.model.equilibrium import static_equilibrium
 from gear_vib_node.model.modes import linear_system
+from gear_vib_node.model.packing import Values, pack
 
 MAX_MODE_HZ = 1.0e6
 
@@ -32,7 +29,7 @@ MAX_MODE_HZ = 1.0e6
 _MASS_KEYS = ("mass.pinion_kg",) * 3 + ("mass.gear_kg",) * 3 + ("mass.gear_inertia_kgmm2",)
 
 
-def check_modes(params: Params) -> None:
+def check_modes(params: Values) -> None:
     """Refuse a parameter set whose fastest mode is above MAX_MODE_HZ, naming the mass
     (or inertia) that moves most in it."""
     mass, stiff = linear_system(params)
@@ -59,42 +56,10 @@ def check_modes(params: Params) -> None:
         "and the run would crawl): raise the mass or inertia, or soften the stiffness")
 
 
-def closing_runout(p: np.ndarray) -> float:
-    """How far (m) the pitch centres may come closer than nominal before the backlash
-    closes: Delta_b(D0 - s) = -b0, solved by bisection on the involute backlash law
-    (model/backlash.py); ``p`` the packed parameter vector."""
-    def half_backlash(s: float) -> float:
-        cos_a = p[P.RBSUM] / (p[P.D0] - s)
-        sin_a = math.sqrt(1.0 - cos_a * cos_a)
-        db = centre_backlash(cos_a, sin_a, p[P.COS_AT], p[P.SIN_AT], p[P.ALPHA_T],
-                             p[P.RBSUM], p[P.INV_AT])[0]
-        return p[P.B0] + db * p[P.COSB]
-
-    lo, hi = 0.0, 0.5 * (p[P.D0] - p[P.RBSUM])
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if half_backlash(mid) > 0.0 else (lo, mid)
-    return lo
-
-
-def check_runout(params: Params) -> None:
-    """Refuse run-outs that together close the backlash (see the module docstring)."""
-    e1 = params["fault.pinion_eccentricity_um"]
-    e2 = params["fault.gear_eccentricity_um"]
-    if e1 + e2 == 0.0 or params["model.kind"] != "present":
-        return
-    limit = closing_runout(pack(params).p) * 1e6
-    if e1 + e2 >= limit:
-        key = "fault.pinion_eccentricity_um" if e1 >= e2 else "fault.gear_eccentricity_um"
-        raise ParamError(
-            f"{key}: {params[key]:g} um (pinion {e1:g} um + gear {e2:g} um) can bring the "
-            f"pitch centres so close that the backlash (gear.backlash_um "
-            f"{params['gear.backlash_um']:g}) closes; allowed: the two together below "
-            f"{limit:.0f} um here (a tight, double-flank mesh is not modelled)")
-
-
-def check(params: Params) -> None:
-    """Every check of this module; raises ParamError (NoEquilibriumError) on the first failure."""
+def check(params: Values) -> None:
+    """Every check of this module; raises ParamError (NoEquilibriumError) on the first
+    failure: the modes, each fault kind's limits (model/faults/), the equilibrium."""
     check_modes(params)
-    check_runout(params)
-    static_equilibrium(pack(params))
+    packed = pack(params)
+    faults.check_feasible(params, packed.p)
+    static_equilibrium(packed)

@@ -11,10 +11,13 @@ Conventions (see README "Conventions"):
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from gear_vib_node.errors import ParamError
 from gear_vib_node.jit import kernel
 
 
@@ -105,8 +108,6 @@ class Geometry:
 
     def check(self) -> None:
         """Reject tooth counts and addenda that leave no involute path of contact."""
-        from gear_vib_node.config.params import ParamError
-
         z_act = self.path_of_contact()
         if not z_act > 0.0:
             raise ParamError(
@@ -137,3 +138,17 @@ def centre_geometry(dx, dy, cx0, cy0, rb_sum):
     cos_a = min(rb_sum * inv_d, 1.0)
     sin_a = np.sqrt(s2) * inv_d
     return d, cos_a, sin_a, cx * inv_d, cy * inv_d
+
+
+def geometry_of(params: Mapping[str, Any]) -> Geometry:
+    """Nominal geometry (SI) from the parameters."""
+    return Geometry(
+        z1=params["gear.teeth_pinion"],
+        z2=params["gear.teeth_gear"],
+        mn=params["gear.module_mm"] * 1e-3,
+        beta=math.radians(params["gear.helix_angle_deg"]),
+        alpha_n=math.radians(params["gear.pressure_angle_deg"]),
+        width=params["gear.face_width_mm"] * 1e-3,
+        ha=params["gear.addendum_factor"],
+        beta0=math.radians(params["gear.centre_line_angle_deg"]),
+    )

@@ -11,11 +11,11 @@ import math
 
 import numpy as np
 
-from gear_vib_node.config.params import Params
-from gear_vib_node.model.equations import geometry_of, mean_mesh_stiffness, support_stiffness_xy
+from gear_vib_node.model.geometry import geometry_of
+from gear_vib_node.model.packing import Values, mean_mesh_stiffness, support_stiffness_xy
 
 
-def linear_system(params: Params) -> tuple[np.ndarray, np.ndarray]:
+def linear_system(params: Values) -> tuple[np.ndarray, np.ndarray]:
     """(M, K) of q = [x1, y1, z1, x2, y2, z2, u2]: kg and N/m (u2 in m on the base circle)."""
     geo = geometry_of(params)
     psi, cb, sb = geo.alpha_t, math.cos(geo.beta), math.sin(geo.beta)
@@ -30,7 +30,7 @@ def linear_system(params: Params) -> tuple[np.ndarray, np.ndarray]:
     return mass, stiff
 
 
-def natural_frequencies(params: Params) -> np.ndarray:
+def natural_frequencies(params: Values) -> np.ndarray:
     """The seven natural frequencies (Hz) of the linearised model, ascending."""
     mass, stiff = linear_system(params)
     lam = np.linalg.eigvals(np.linalg.solve(mass, stiff))

@@ -201,7 +201,7 @@ def compliance(geo: ToothGeometry, roll: np.ndarray, youngs: float, poisson: flo
     """The tooth's compliances per unit face width at the contact points ``roll`` (m).
 
     ``thinning`` (optional, m, one value per point of ``geo.profile``): removed from the
-    half thickness of each section (how the fault models thin a cracked tooth).
+    half thickness of each section (how a fault thins a tooth: model/damage.py).
     """
     y, h = geo.profile
     if thinning is not None:

@@ -24,16 +24,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gear_vib_node.jit import kernel
-from gear_vib_node.model.equations import (
-    N_AUX,
-    N_DOF,
-    N_STATE,
-    Packed,
-    Workspace,
-    evaluate,
-    rhs,
-    workspace,
-)
+from gear_vib_node.model.equations import Workspace, evaluate, rhs, workspace
+from gear_vib_node.model.packing import Packed
+from gear_vib_node.model.slots import N_AUX, N_DOF, N_STATE
 
 VELOCITY_SCALE = 2.0 * np.pi * 1000.0  # 1/s
 

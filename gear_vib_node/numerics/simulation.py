@@ -17,13 +17,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gear_vib_node.config.params import SCHEMA, Params
+from gear_vib_node.config.keys import SCHEMA
+from gear_vib_node.config.params import Params
 from gear_vib_node.config.scenario import Action, Scenario, scenario_of
-from gear_vib_node.contract.channels import CONDITION, OUTPUTS, condition_row
+from gear_vib_node.contract.channels import CONDITION, condition_row
 from gear_vib_node.jit import kernel
-from gear_vib_node.model.equations import OUT, P, Packed, pack, pinion_motion
+from gear_vib_node.model.equations import pinion_motion
 from gear_vib_node.model.equilibrium import static_equilibrium
 from gear_vib_node.model.feasibility import check_modes
+from gear_vib_node.model.outputs import OUTPUTS
+from gear_vib_node.model.packing import Packed, pack
+from gear_vib_node.model.slots import OUT, P
 from gear_vib_node.numerics.dopri5 import (
     S_HLAST,
     S_NFEV,

@@ -28,7 +28,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from gear_vib_node.config.params import ParamError, Params
+from gear_vib_node.config.params import Params
 from gear_vib_node.contract.channels import parse_label
 from gear_vib_node.contract.wire import (
     DIAGNOSTICS_TYPE,
@@ -40,7 +40,7 @@ from gear_vib_node.contract.wire import (
     decode_multiarray,
     decode_raw_audio,
 )
-from gear_vib_node.errors import UserError
+from gear_vib_node.errors import ParamError, UserError
 from gear_vib_node.recording.condition import CONDITION_META, parse_record
 
 ARRAY_TYPE = MULTIARRAY_TYPE

@@ -42,7 +42,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
-from gear_vib_node.config.params import COMPRESSION_NAMES, Params
+from gear_vib_node.config.keys.run import COMPRESSION_NAMES
+from gear_vib_node.config.params import Params
 from gear_vib_node.contract.runmeta import RunMeta
 from gear_vib_node.contract.wire import Serialized
 from gear_vib_node.host.paths import existing_folder

@@ -26,8 +26,11 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from gear_vib_node.config.params import SCHEMA, Param, ParamError, Params, shorten, suggest
+from gear_vib_node.config.keys import SCHEMA
+from gear_vib_node.config.params import Params, suggest
+from gear_vib_node.errors import ParamError, shorten
 from gear_vib_node.runtime.pipeline import LiveParams
+from gear_vib_node.schema.param import Param
 
 _ROS_TYPES = {
     "float": ParameterType.PARAMETER_DOUBLE,

@@ -38,11 +38,11 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
-from gear_vib_node.config.params import ParamError, Params
+from gear_vib_node.config.params import Params
 from gear_vib_node.contract.runmeta import RunMeta
 from gear_vib_node.contract.topics import RECORDED_ONLY, load_topics, published_topics
 from gear_vib_node.contract.wire import DIAGNOSTICS_TYPE, Serialized, Status, encode_diagnostics
-from gear_vib_node.errors import UserError
+from gear_vib_node.errors import ParamError, UserError
 from gear_vib_node.host.process import TRIM_PERIOD_S, hold_mmap_threshold, trim_heaps
 from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.model.feasibility import check as check_feasible
@@ -294,7 +294,7 @@ def check_ros_args(ros_args: Sequence[str]) -> None:
             path = Path(nxt)
             if not path.is_file():
                 raise ParamError(f"--ros-args --params-file {nxt}: no such file")
-            from gear_vib_node.config.params import load_yaml
+            from gear_vib_node.config.files import load_yaml
 
             load_yaml(path)  # the same bounded reader: a bad file is one clear line
         elif a in ("-p", "--param") and (nxt is None or ":=" not in nxt):

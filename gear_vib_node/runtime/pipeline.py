@@ -28,8 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from gear_vib_node.config.params import ParamError, Params
-from gear_vib_node.contract.channels import OUTPUTS
+from gear_vib_node.config.params import Params
 from gear_vib_node.contract.topics import TopicSpec, column_indices, layout_dims, load_topics
 from gear_vib_node.contract.wire import (
     CLOCK_TYPE,
@@ -41,9 +40,11 @@ from gear_vib_node.contract.wire import (
     time_ns,
 )
 from gear_vib_node.dsp.spectra import SpectrumBuffer
+from gear_vib_node.errors import ParamError
 from gear_vib_node.host.threads import COMPUTE_THREAD, PUBLISH_THREAD, name_this_thread
 from gear_vib_node.measurement.chain import SensorChain
 from gear_vib_node.measurement.tacho import Tacho
+from gear_vib_node.model.outputs import OUTPUTS
 from gear_vib_node.numerics.dopri5 import SolverError
 from gear_vib_node.numerics.simulation import Chunk, Simulation
 from gear_vib_node.runtime.pacing import Pacer, PacingStats

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gear_vib_node.contract.channels import OUTPUTS, label
+from gear_vib_node.contract.channels import label
 from gear_vib_node.contract.topics import STATISTICS, Dim, load_topics, waveform_topic
 from gear_vib_node.contract.wire import (
     MULTIARRAY_TYPE,
@@ -32,6 +32,7 @@ from gear_vib_node.contract.wire import (
     encode_raw_audio,
     time_ns,
 )
+from gear_vib_node.model.outputs import OUTPUTS
 
 if TYPE_CHECKING:  # the readers import this module: no model, no numba for them
     from gear_vib_node.numerics.simulation import Chunk
@@ -176,12 +177,3 @@ class ViewMessages:
         return Serialized(w.topic, MULTIARRAY_TYPE,
                           waveform_bytes(w.channel, np.ascontiguousarray(column), rows_label),
                           ns)
-
-
-def waveform_choices(sensor_columns: list[str]) -> list[str]:
-    """Every allowed entry of view.waveforms: topic.channel of the sample streams, the
-    sensor's columns and the spectrum's channels (not their t or frequency columns)."""
-    out = [f"{name}.{c}" for name, s in load_topics().items()
-           if s.kind in ("samples", "spectrum") for c in s.channels
-           if c not in ("t", "frequency")]
-    return out + [f"sensor.{c}" for c in sensor_columns]

@@ -30,7 +30,7 @@ from gear_vib_node import plots
 from gear_vib_node.batch.classifier import NearestCentroid, accuracy, confusion
 from gear_vib_node.batch.dataset import DatasetSpec, read_manifest, run_dataset
 from gear_vib_node.batch.features import read_features, write_features
-from gear_vib_node.studies.docpages import say, write_between
+from gear_vib_node.pages.markers import say, write_between
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = ROOT / "datasets" / "diagnostics.yaml"
@@ -41,7 +41,7 @@ FEATURES = ("crest_factor", "kurtosis", "skewness", "fm0", "fm4", "m6a", "m8a", 
             "energy_ratio", "sideband_energy_ratio")
 SIGNED = ("skewness",)  # may be negative: compared by difference, not by ratio
 PLOTTED = ("fm4", "m6a", "na4", "energy_ratio", "sideband_energy_ratio", "fm0")
-PAGE = "diagnostics"  # the markers of the generated part (docpages.py)
+PAGE = "diagnostics"  # the markers of the generated part (pages/markers.py)
 
 
 def _progress(done: int, total: int, wall: float, failed: int) -> None:

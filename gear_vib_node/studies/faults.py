@@ -22,7 +22,7 @@ from gear_vib_node.analysis.stiffness import stiffness_report
 from gear_vib_node.config.params import Params
 from gear_vib_node.dsp import indicators as ind
 from gear_vib_node.numerics.simulation import Simulation
-from gear_vib_node.studies.docpages import say, write_between
+from gear_vib_node.pages.markers import say, write_between
 
 PE = {"mesh.stiffness_model": "potential_energy"}
 Z1, Z2 = 23, 47
@@ -38,7 +38,7 @@ FAULTS = {  # a moderate case of each tooth fault, on pinion tooth 0
     "missing tooth": {"fault.missing_tooth": True},
     "wear 1 um, every tooth": {"fault.wear_depth_um": 1.0},
 }
-PAGE = "fault-study"  # the markers of the generated part (docpages.py)
+PAGE = "fault-study"  # the markers of the generated part (pages/markers.py)
 
 
 def _steady(over: dict, revolutions: int, rpm: float = RPM, fs: float = 51200.0):

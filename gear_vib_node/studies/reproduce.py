@@ -230,7 +230,7 @@ def finding_fig18_22(out: Path, workers: int | None) -> dict[str, Any]:
 
 
 # ---- the numbers of docs/REPRODUCTION.md --------------------------------------------
-PAGE = "reproduction-numbers"  # the markers of the generated table (docpages.py)
+PAGE = "reproduction-numbers"  # the markers of the generated table (pages/markers.py)
 PE_FOLDER = "pe"  # the potential-energy run's results, inside the contact-line run's --out
 
 
@@ -326,7 +326,7 @@ def runs_of(out: Path) -> list[dict[str, Any]]:
 
 def write_doc(doc: Path, out: Path) -> None:
     """Write the numbers table of ``runs_of(out)`` into ``doc`` between its markers."""
-    from gear_vib_node.studies.docpages import write_between
+    from gear_vib_node.pages.markers import write_between
 
     runs = runs_of(out)
     try:
@@ -375,7 +375,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     """Every finding asked for, into --out, with results.json beside the figures."""
-    from gear_vib_node.config.params import parse_assignment
+    from gear_vib_node.schema.tree import parse_assignment
 
     overrides = dict(parse_assignment(a) for a in args.set)
     _params(overrides)  # a bad --set fails here, before any work

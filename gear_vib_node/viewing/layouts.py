@@ -22,7 +22,8 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from gear_vib_node.contract.channels import sensor_columns, unit
-from gear_vib_node.runtime.views import STATISTICS, summary_channels
+from gear_vib_node.contract.topics import STATISTICS
+from gear_vib_node.runtime.views import summary_channels
 
 ROOT = Path(__file__).resolve().parents[2]
 LAYOUTS = ROOT / "layouts"

@@ -6,7 +6,8 @@ stale, so the page and the contract the node reads cannot drift apart.
 
 from __future__ import annotations
 
-from gear_vib_node.config.params import SCHEMA, Params
+from gear_vib_node.config.keys import SCHEMA
+from gear_vib_node.config.params import Params
 from gear_vib_node.contract.channels import unit, vocabulary
 from gear_vib_node.contract.topics import epoch_text, layout_dims, load_topics
 

@@ -1,0 +1,121 @@
+"""The registry of fault kinds: one module each, listed here once, in the order of their
+keys in the schema and of their channels in the condition topic.
+
+Everything outside the kinds' own modules asks this registry (the schema for keys, the
+rules for validation, the feasibility checks, the tables and the packed parameters for
+effects, the condition topic and the datasets for labels, docs/FAULTS.md for the
+sections) and names no kind.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from gear_vib_node.errors import ParamError
+from gear_vib_node.model.damage import (
+    GEARS,
+    Flank,
+    FlankDeviation,
+    PitchOffset,
+    ToothChange,
+)
+from gear_vib_node.model.faults import breakage, crack, pitting, runout, spall, wear
+from gear_vib_node.model.faults.kind import FaultKind, Values
+from gear_vib_node.schema.param import Param
+
+KINDS: tuple[FaultKind, ...] = (crack.KIND, spall.KIND, pitting.KIND, breakage.KIND,
+                                wear.KIND, runout.KIND)
+TOOTH_KINDS = tuple(k for k in KINDS if k.tooth_fault)
+HEALTHY_LABEL = "healthy"  # the dataset's fault label without a fault
+
+
+def keys() -> list[Param]:
+    """Every kind's keys, for the schema."""
+    return [p for kind in KINDS for p in kind.keys]
+
+
+def condition_keys() -> list[Param]:
+    """The keys of the condition channels (the live ones), in the registry's order."""
+    return [p for kind in KINDS for p in kind.keys if p.live]
+
+
+def tooth_fault_keys() -> tuple[str, ...]:
+    """Every key of the kinds that change single teeth (the stiffness tables depend on
+    them)."""
+    return tuple(p.key for kind in TOOTH_KINDS for p in kind.keys)
+
+
+def healthy_values() -> dict[str, Any]:
+    """Every tooth fault's severity at its default: the healthy pair."""
+    out: dict[str, Any] = {}
+    for kind in TOOTH_KINDS:
+        out.update(kind.healthy)
+    return out
+
+
+def present(params: Values) -> list[FaultKind]:
+    """The kinds the parameters carry, in the registry's order."""
+    return [kind for kind in KINDS if kind.present(params)]
+
+
+def label(params: Values) -> str:
+    """The dataset's fault label: the kinds present joined by ``+``, or ``healthy``."""
+    return "+".join(kind.name for kind in present(params)) or HEALTHY_LABEL
+
+
+def tooth_fault_names(params: Values) -> list[str]:
+    """What is wrong with the teeth, in words ("1 mm crack on pinion tooth 0", ...)."""
+    return [kind.describe(params) for kind in present(params) if kind.tooth_fault]
+
+
+def faulty_gears(params: Values) -> list[str]:
+    """The gears ("pinion", "gear") with a tooth fault, in that order."""
+    gears = {g for kind in present(params) if kind.tooth_fault for g in kind.gears(params)}
+    return [g for g in GEARS if g in gears]
+
+
+def validate(params: Values) -> None:
+    """Tooth faults need the tooth-resolved stiffness; then each kind's own checks."""
+    model = params["mesh.stiffness_model"]
+    for kind in TOOTH_KINDS:
+        if kind.present(params) and model != "potential_energy":
+            shown = kind.shown_key(params)
+            raise ParamError(
+                f"{shown}: {params[shown]} needs mesh.stiffness_model potential_energy (a "
+                "tooth fault changes single teeth, which only the tooth-resolved stiffness "
+                f"knows); mesh.stiffness_model is {model}")
+    for kind in KINDS:
+        kind.validate(params)
+
+
+def check_feasible(params: Values, p) -> None:
+    """Each kind's feasibility limits, ``p`` the packed parameter vector."""
+    for kind in KINDS:
+        kind.check_feasible(params, p)
+
+
+def tooth_effects(params: Values, flanks: Mapping[str, Flank]
+                  ) -> tuple[list[ToothChange], list[FlankDeviation]]:
+    """Every kind's changes of single teeth, and its deviations on every tooth of a gear."""
+    changes = [c for kind in TOOTH_KINDS for c in kind.tooth_changes(params, flanks)]
+    deviations = [d for kind in TOOTH_KINDS
+                  if (d := kind.deviation(params, flanks)) is not None]
+    return changes, deviations
+
+
+def pitch_offsets(params: Values) -> dict[str, PitchOffset]:
+    """The pitch-circle offset of each body that has one; two kinds may not move the
+    same body (their offsets would need adding as vectors)."""
+    out: dict[str, PitchOffset] = {}
+    for kind in KINDS:
+        for offset in kind.pitch_offsets(params):
+            if offset.body in out:
+                raise ValueError(f"{kind.name}: a second pitch offset of the {offset.body}")
+            out[offset.body] = offset
+    return out
+
+
+def doc_sections() -> str:
+    """The fault models' sections of docs/FAULTS.md, in the registry's order."""
+    return "\n\n".join(kind.doc.strip() for kind in KINDS) + "\n"
