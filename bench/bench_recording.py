@@ -81,7 +81,7 @@ from pathlib import Path
 from gear_vib_node.runtime.outlets import absolute, topic_qos
 from gear_vib_node.config.params import Params
 from gear_vib_node.recording.writer import McapRecorder, RecordOptions
-from gear_vib_node.contract.runmeta import RunMeta
+from gear_vib_node.config.runmeta import RunMeta
 from gear_vib_node.numerics.simulation import Simulation
 from gear_vib_node.runtime.pipeline import StreamMessages
 p = Params.resolve()
@@ -247,7 +247,7 @@ def summary_cpu_share(chunks: int = 40, repeats: int = 5) -> str:
 def writer_cpu(tmp: Path, chunks: int = 40, repeats: int = 5) -> str:
     """The recorder's CPU (user + system) per 0.05 s chunk of the default stream, per
     compression, beside the chunk's compute: McapRecorder alone, in this process."""
-    from gear_vib_node.contract.runmeta import RunMeta
+    from gear_vib_node.config.runmeta import RunMeta
     from gear_vib_node.recording.writer import McapRecorder, RecordOptions
     from gear_vib_node.runtime.pipeline import StreamMessages
 

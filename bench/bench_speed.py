@@ -83,7 +83,7 @@ outlet = stats = None
 if mcap_on:  # one file for the worker's life: 12 MB per simulated second
     from gear_vib_node.runtime.offline import ChannelStats
     from gear_vib_node.runtime.outlets import McapOutlet
-    from gear_vib_node.contract.runmeta import RunMeta
+    from gear_vib_node.config.runmeta import RunMeta
     outlet, stats = McapOutlet(shm_file(), params), ChannelStats()
     outlet.open(RunMeta.of(params))
 per = params.samples_per_chunk

@@ -16,6 +16,11 @@ class ParamError(UserError, ValueError):
     """A parameter problem: it names the key, the value and the allowed range."""
 
 
+class RecorderError(OSError):
+    """The recording cannot go on (path not writable, disk full); names the path. Here,
+    not in recording/, so that a run into an .npz can catch it without loading mcap."""
+
+
 MAX_SHOWN = 60  # characters of a user's value shown in a message
 
 

@@ -13,7 +13,8 @@ import pytest
 import yaml
 from ros_support import require_loopback_only
 
-from gear_vib_node.batch.dataset import DatasetSpec, members_of, read_manifest, run_dataset
+from gear_vib_node.batch.dataset import members_of, read_manifest, run_dataset
+from gear_vib_node.batch.dataset_spec import DatasetSpec
 from gear_vib_node.errors import ParamError, UserError
 from gear_vib_node.recording.reader import load
 

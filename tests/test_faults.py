@@ -373,7 +373,7 @@ def test_gear_faults_appear_at_the_gears_rotation_frequency():
 # ---- the ground truth in the outputs ---------------------------------------------------
 def _live_run(outlet, changes_at: int = 3, chunks: int = 6):
     """Six chunks through ``outlet``; the crack appears at the start of chunk 3."""
-    from gear_vib_node.contract.runmeta import RunMeta
+    from gear_vib_node.config.runmeta import RunMeta
 
     params = _params(output__chunk_s=0.02)
     sim = Simulation(params)

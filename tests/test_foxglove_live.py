@@ -22,7 +22,7 @@ def test_every_topic_is_served_with_its_schema_and_the_recorded_bytes():
     require_loopback_only()
     from tornado.websocket import websocket_connect
 
-    from gear_vib_node.contract.runmeta import RunMeta
+    from gear_vib_node.config.runmeta import RunMeta
     from gear_vib_node.contract.topics import published_topics
     from gear_vib_node.numerics.simulation import Simulation
     from gear_vib_node.runtime.pipeline import StreamMessages

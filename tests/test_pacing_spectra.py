@@ -113,7 +113,7 @@ def test_the_pipeline_and_the_recorder_threads_carry_their_names_in_the_os(tmp_p
     """top -H and ps -L tell the solver's thread from the publisher and the recorder: each
     names itself as it starts."""
     from gear_vib_node.config.params import Params
-    from gear_vib_node.contract.runmeta import RunMeta
+    from gear_vib_node.config.runmeta import RunMeta
     from gear_vib_node.host.threads import COMPUTE_THREAD, PUBLISH_THREAD
     from gear_vib_node.numerics.simulation import Simulation
     from gear_vib_node.recording.writer import (

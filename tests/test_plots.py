@@ -12,8 +12,19 @@ import pytest
 matplotlib = pytest.importorskip("matplotlib")
 matplotlib.use("Agg")
 
-from gear_vib_node import plots  # noqa: E402
-from gear_vib_node.plots import plot_file  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from gear_vib_node.plots.diagnostics import plot_order_comparison, plot_revolution_comparison  # noqa: E402
+from gear_vib_node.plots.files import (  # noqa: E402
+    CSV_WHATS,
+    SERIES_WHATS,
+    load_series,
+    plot_file,
+    poincare_indices,
+)
+from gear_vib_node.plots.series import plot_time  # noqa: E402
+from gear_vib_node.plots.stiffness import plot_fault_stiffness_grid, plot_stiffness  # noqa: E402
+from gear_vib_node.plots.sweeps import plot_sweep  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 HEALTHY = ROOT / "recordings" / "healthy.mcap"
@@ -133,7 +144,7 @@ def test_sweep_csv_2d(tmp_path):
 
 
 def test_sweep_plot_for_cli(tmp_path):
-    out = plots.plot_sweep(write_sweep(tmp_path), tmp_path / "bif.png")
+    out = plot_sweep(write_sweep(tmp_path), tmp_path / "bif.png")
     _assert_pngs([out], ["bif.png"])
 
 
@@ -155,7 +166,7 @@ def test_bad_what(npz_file, tmp_path, path_kind, what):
     path = {"npz": npz_file, "mcap": HEALTHY, "csv": None}[path_kind]
     if path is None:
         path = write_sweep(tmp_path)
-    allowed = plots.CSV_WHATS if path_kind == "csv" else plots.SERIES_WHATS
+    allowed = CSV_WHATS if path_kind == "csv" else SERIES_WHATS
     with pytest.raises(ValueError, match="allowed: " + ", ".join(allowed)):
         plot_file(path, what, tmp_path)
     assert not list(tmp_path.glob("*.png"))
@@ -170,7 +181,7 @@ def test_bad_extension(tmp_path):
 
 def test_poincare_indices_pick_nearest_sample():
     t = np.arange(1000) / 1000.0
-    idx = plots.poincare_indices(t, 0.0137)
+    idx = poincare_indices(t, 0.0137)
     assert np.all(np.abs(t[idx] - np.round(t[idx] / 0.0137) * 0.0137) <= 0.0005 + 1e-12)
     assert len(idx) == int(t[-1] / 0.0137) + 1
 
@@ -181,8 +192,8 @@ def test_without_matplotlib(monkeypatch, tmp_path):
         if name == "matplotlib" or name.startswith("matplotlib."):
             monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "matplotlib", None)
-    with pytest.raises(ImportError, match=r"pip install -e '\.\[plot\]'"):
-        plots.plot_time(np.arange(3.0), np.zeros(3), tmp_path / "x.png")
+    with pytest.raises(ImportError, match=r"pip install 'gear_vib_node\[plot\]'"):
+        plot_time(np.arange(3.0), np.zeros(3), tmp_path / "x.png")
 
 
 def test_plot_takes_channels_and_a_time_window(tmp_path):
@@ -193,7 +204,7 @@ def test_plot_takes_channels_and_a_time_window(tmp_path):
     _assert_pngs(time_png, ["healthy_time.png"])
     ffts = plot_file(HEALTHY, "fft", tmp_path, channels=["acc_y1", "mesh_force"])
     assert len(ffts) == 2 and all(p.stat().st_size > 0 for p in ffts)
-    series = plots.load_series(HEALTHY).window(0.4, 0.45)
+    series = load_series(HEALTHY).window(0.4, 0.45)
     assert series.t[0] >= 0.4 and series.t[-1] <= 0.45 and series.t.size > 2000
     with pytest.raises(ValueError, match=r"--channels acc_q9: not in .* allowed: .*acc_y1"):
         plot_file(HEALTHY, "time", tmp_path, channels=["acc_q9"])
@@ -230,27 +241,27 @@ def test_no_legend_covers_data(tmp_path, npz_file, monkeypatch):
     from gear_vib_node.config.params import Params
 
     figures = []
-    real_save = plots._save
+    real_savefig = Figure.savefig
 
-    def keep(fig, out_png):
+    def keep(fig, *args, **kwargs):
         figures.append(fig)
-        return real_save(fig, out_png)
+        return real_savefig(fig, *args, **kwargs)
 
-    monkeypatch.setattr(plots, "_save", keep)
+    monkeypatch.setattr(Figure, "savefig", keep)
     plot_file(HEALTHY, "time", tmp_path, channels=["acc_y1", "mesh_force"])
     plot_file(write_sweep(tmp_path, "two", two_d=True), "all", tmp_path)
     pe = Params.resolve(overrides={"mesh.stiffness_model": "potential_energy"})
-    plots.plot_stiffness(stiffness_report(pe, 20), tmp_path / "k.png")
+    plot_stiffness(stiffness_report(pe, 20), tmp_path / "k.png")
     cracked = stiffness_report(pe.updated({"fault.crack_depth_mm": 1.0}), 20)
-    plots.plot_stiffness(cracked, tmp_path / "kf.png")
-    plots.plot_fault_stiffness_grid({"crack": cracked}, tmp_path / "grid.png")
+    plot_stiffness(cracked, tmp_path / "kf.png")
+    plot_fault_stiffness_grid({"crack": cracked}, tmp_path / "grid.png")
     x = np.sin(np.linspace(0, 40 * np.pi, 4000))
     angle = np.linspace(0, 8 * np.pi, 4000)
     from gear_vib_node.dsp import indicators as ind
 
-    plots.plot_order_comparison({"a": ind.order_spectrum(x, angle)}, 10, tmp_path / "o.png",
+    plot_order_comparison({"a": ind.order_spectrum(x, angle)}, 10, tmp_path / "o.png",
                                 "x")
-    plots.plot_revolution_comparison({"a": ind.synchronous_average(x, angle, 400)}, 10,
+    plot_revolution_comparison({"a": ind.synchronous_average(x, angle, 400)}, 10,
                                      tmp_path / "r.png", "x")
     checked = 0
     for fig in figures:

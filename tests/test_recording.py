@@ -404,9 +404,10 @@ def test_free_disk_guard_stops_recording_cleanly(tmp_path, monkeypatch):
     import shutil
 
     from gear_vib_node.config.params import Params
-    from gear_vib_node.contract.runmeta import RunMeta
+    from gear_vib_node.config.runmeta import RunMeta
+    from gear_vib_node.errors import RecorderError
     from gear_vib_node.numerics.simulation import Simulation
-    from gear_vib_node.recording.writer import McapRecorder, RecorderError, RecordOptions
+    from gear_vib_node.recording.writer import McapRecorder, RecordOptions
     from gear_vib_node.runtime.outlets import absolute, topic_qos
     from gear_vib_node.runtime.pipeline import StreamMessages
 
@@ -509,7 +510,7 @@ class _SlowRecorder:
     def write_batch(self, batch):
         import time
 
-        from gear_vib_node.recording.writer import RecorderError
+        from gear_vib_node.errors import RecorderError
 
         time.sleep(0.01)
         if batch[0].topic == self.fail_on:
@@ -548,7 +549,8 @@ def test_inline_batches_are_written_after_the_queued_ones_in_the_callers_thread(
 
 
 def test_an_inline_failure_is_raised_at_once_and_later_batches_are_dropped():
-    from gear_vib_node.recording.writer import BackgroundRecorder, RecorderError
+    from gear_vib_node.errors import RecorderError
+    from gear_vib_node.recording.writer import BackgroundRecorder
 
     slow = _SlowRecorder(fail_on="/bad")
     rec = BackgroundRecorder(slow)

@@ -30,8 +30,8 @@ from gear_vib_node.cli import main
 from gear_vib_node.config.files import load_yaml
 from gear_vib_node.config.keys import SCHEMA
 from gear_vib_node.config.params import Params
+from gear_vib_node.config.runmeta import RunMeta
 from gear_vib_node.contract.channels import CHANNELS
-from gear_vib_node.contract.runmeta import RunMeta
 from gear_vib_node.errors import ParamError, UserError
 from gear_vib_node.host import process as heap
 from gear_vib_node.model.equilibrium import NoEquilibriumError

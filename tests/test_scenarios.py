@@ -320,7 +320,7 @@ steps:
     assert main(["simulate", "--duration", "2", "--scenario", str(path), "--out", str(out),
                  "--quiet", "--set", "output.sample_rate_hz=12800"]) == 0
     pytest.importorskip("matplotlib")
-    from gear_vib_node.plots import plot_file
+    from gear_vib_node.plots.files import plot_file
 
     pngs = plot_file(out, "orders", tmp_path, channels=["acc_y1"])
     assert [p.name for p in pngs] == ["r_orders.png"] and pngs[0].stat().st_size > 10_000

@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from gear_vib_node.config.params import Params
+from gear_vib_node.contract.audio import pcm_s16
 from gear_vib_node.contract.topics import STATISTICS
 from gear_vib_node.dsp.statistics import summary_rows
 from gear_vib_node.errors import ParamError
 from gear_vib_node.recording.reader import array_message, load
-from gear_vib_node.runtime.views import pcm_s16, summary_channels
+from gear_vib_node.runtime.views import summary_channels
 
 WAVES = ["sensor.pinion_bearing_y", "dte.dte_loa", "spectrum.acc_y1"]
 

@@ -15,7 +15,7 @@ made the node's resident memory creep (39 kB/min over an hour's recording soak):
   free page inside them as well. Without the trim, the held threshold left about 200 MB
   more resident (528 MB against 330 MB); with it the node sits near 258 MB.
 
-Figures: README, Performance (``bench/soak_node.py``). A trim takes 0.2-0.4 ms.
+Figures: docs/PERFORMANCE.md (``bench/soak_node.py``). A trim takes 0.2-0.4 ms.
 """
 
 from __future__ import annotations

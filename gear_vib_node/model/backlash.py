@@ -7,7 +7,7 @@
   Ra * S(phi) / R_D with S(phi) = sum_k gamma^((D-2)k) sin(2 pi n_k phi), phi the mesh phase
   in cycles.
 
-Choice (documented in README): the wave counts n_k = round(N_s gamma^k) are whole numbers,
+Choice (documented in docs/MODEL.md): the wave counts n_k = round(N_s gamma^k) are whole numbers,
 so Delta_b_f is smooth and exactly periodic over a mesh cycle. The paper's non-integer
 N_s gamma^k with mod(theta1, theta_m) jumps at every cycle boundary, which is a step in
 the mesh force that no physical surface has and that costs the solver a rejected step per

@@ -29,6 +29,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from gear_vib_node.config.params import Params
+from gear_vib_node.contract.audio import AUDIO_META
 from gear_vib_node.contract.channels import parse_label
 from gear_vib_node.contract.wire import (
     DIAGNOSTICS_TYPE,
@@ -45,7 +46,6 @@ from gear_vib_node.recording.condition import CONDITION_META, parse_record
 
 ARRAY_TYPE = MULTIARRAY_TYPE
 META_NAME = "gear_vib_node"
-AUDIO_META = "gear_vib_audio"  # viewing.AUDIO_META (not imported: the reader stays small)
 
 __all__ = ["ArrayMessage", "Recording", "RecordingError", "array_message", "decode_multiarray",
            "iter_chunks", "iter_records", "load", "recording_files"]

@@ -13,6 +13,9 @@ import sys
 from functools import cache
 from pathlib import Path
 
+from gear_vib_node.contract.topics import msgs_doc_dir
+from gear_vib_node.host.extras import install_command
+
 PRIMITIVES = {
     "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
     "int32", "uint32", "int64", "uint64", "string", "wstring",
@@ -28,12 +31,12 @@ def share_dir() -> Path:
     for c in candidates:
         if (c / "std_msgs" / "msg" / "Float64MultiArray.msg").exists():
             return c
-    raise FileNotFoundError("no share/std_msgs/msg found: are the ROS message packages "
-                            "installed (pip install -e '.[ros]')?")
+    raise ModuleNotFoundError("the ROS message definitions (share/std_msgs/msg) are not "
+                              f"installed: {install_command('mcap')}", name="std_msgs")
 
 
 # message packages that ROS does not install here, carried by the project (msgs_doc/)
-PROJECT_MSGS = Path(__file__).resolve().parents[2] / "msgs_doc"
+PROJECT_MSGS = msgs_doc_dir()
 
 
 def _msg_path(type_name: str) -> Path:

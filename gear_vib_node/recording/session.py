@@ -12,14 +12,10 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 
-from gear_vib_node.contract.runmeta import RunMeta
+from gear_vib_node.config.runmeta import RunMeta
 from gear_vib_node.contract.wire import Serialized
-from gear_vib_node.recording.writer import (
-    BackgroundRecorder,
-    McapRecorder,
-    RecorderError,
-    RecordOptions,
-)
+from gear_vib_node.errors import RecorderError
+from gear_vib_node.recording.writer import BackgroundRecorder, McapRecorder, RecordOptions
 
 OFF, RECORDING, FAILED = "off", "recording", "failed"
 

@@ -19,7 +19,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
-from gear_vib_node.contract.runmeta import iso_utc
+from gear_vib_node.config.runmeta import iso_utc
 from gear_vib_node.recording.bag import (
     FileStats,
     FileTable,

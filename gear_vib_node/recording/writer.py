@@ -44,8 +44,10 @@ from typing import IO
 
 from gear_vib_node.config.keys.run import COMPRESSION_NAMES
 from gear_vib_node.config.params import Params
-from gear_vib_node.contract.runmeta import RunMeta
+from gear_vib_node.config.runmeta import RunMeta
+from gear_vib_node.contract.audio import AUDIO_META, audio_record
 from gear_vib_node.contract.wire import Serialized
+from gear_vib_node.errors import RecorderError
 from gear_vib_node.host.paths import existing_folder
 from gear_vib_node.host.threads import name_this_thread
 from gear_vib_node.recording.bag import (
@@ -60,16 +62,11 @@ from gear_vib_node.recording.condition import CONDITION_META, ConditionLog
 from gear_vib_node.recording.mcapfile import McapFileWriter
 from gear_vib_node.recording.reader import META_NAME
 from gear_vib_node.recording.schemas import message_definition, type_hash
-from gear_vib_node.runtime.views import AUDIO_META, audio_record
 
 LIBRARY = "gear_vib_node"
 METADATA_PERIOD_S = 5.0  # wall seconds between rewrites of a bag's metadata.yaml
 DISK_CHECK_BYTES = 8 << 20  # payload between two looks at the free disk space
 RECORDER_THREAD = "gvn-recorder"  # the background writer's name in the OS (osthreads.py)
-
-
-class RecorderError(OSError):
-    """The recording cannot go on (path not writable, disk full); names the path."""
 
 
 @dataclass(frozen=True)

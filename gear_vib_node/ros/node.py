@@ -39,7 +39,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
 from gear_vib_node.config.params import Params
-from gear_vib_node.contract.runmeta import RunMeta
+from gear_vib_node.config.runmeta import RunMeta
 from gear_vib_node.contract.topics import RECORDED_ONLY, load_topics, published_topics
 from gear_vib_node.contract.wire import DIAGNOSTICS_TYPE, Serialized, Status, encode_diagnostics
 from gear_vib_node.errors import ParamError, UserError

@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gear_vib_node.config.params import Params
+from gear_vib_node.config.runmeta import RunMeta
 from gear_vib_node.contract.channels import CHANNELS
-from gear_vib_node.contract.runmeta import RunMeta
 from gear_vib_node.host.threads import COMPUTE_THREAD, name_this_thread
 from gear_vib_node.jit import kernel
 from gear_vib_node.numerics.simulation import Chunk, Simulation, SteadyReport

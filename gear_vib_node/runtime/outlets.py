@@ -21,8 +21,8 @@ from typing import IO, Protocol
 import numpy as np
 
 from gear_vib_node.config.params import Params
+from gear_vib_node.config.runmeta import RunMeta
 from gear_vib_node.contract.channels import CHANNELS, CONDITION
-from gear_vib_node.contract.runmeta import RunMeta
 from gear_vib_node.contract.topics import published_topics
 from gear_vib_node.contract.wire import Serialized
 from gear_vib_node.errors import UserError

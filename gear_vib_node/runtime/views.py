@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from gear_vib_node.contract.audio import pcm_s16
 from gear_vib_node.contract.channels import label
 from gear_vib_node.contract.topics import STATISTICS, Dim, load_topics, waveform_topic
 from gear_vib_node.contract.wire import (
@@ -37,8 +38,6 @@ from gear_vib_node.model.outputs import OUTPUTS
 if TYPE_CHECKING:  # the readers import this module: no model, no numba for them
     from gear_vib_node.numerics.simulation import Chunk
 
-PCM_FULL_SCALE = 32767
-AUDIO_META = "gear_vib_audio"  # the MCAP metadata record of the audio channel
 
 
 def summary_channels(sensor_columns: list[str]) -> list[str]:
@@ -71,26 +70,6 @@ def waveform_bytes(channel: str, column: np.ndarray, rows_label: str = "sample")
     n = column.size
     return encode_multiarray((Dim(rows_label, n, n), Dim(label([channel]), 1, 1)),
                              column.reshape(n, 1))
-
-
-def pcm_s16(x: np.ndarray, full_scale: float) -> tuple[np.ndarray, int]:
-    """(int16 samples, how many clipped): round(32767 x / full_scale), within +-32767."""
-    scaled = np.rint(np.asarray(x, float) * (PCM_FULL_SCALE / full_scale))
-    clipped = int(np.count_nonzero(np.abs(scaled) > PCM_FULL_SCALE))
-    return np.clip(scaled, -PCM_FULL_SCALE, PCM_FULL_SCALE).astype("<i2"), clipped
-
-
-def audio_record(params) -> dict[str, str]:
-    """The MCAP metadata record (AUDIO_META) of the audio channel: the column, format,
-    rate and scale; empty without one."""
-    column = params["view.audio"]
-    if not column:
-        return {}
-    full = float(params["view.audio_full_scale_ms2"])
-    rate = params["output.sample_rate_hz"] / params["sensor.decimation"]
-    return {"topic": "audio", "column": column, "format": "pcm-s16", "channels": "1",
-            "sample_rate_hz": repr(float(rate)), "full_scale_m_s2": repr(full),
-            "m_s2_per_count": repr(full / PCM_FULL_SCALE)}
 
 
 class ViewMessages:

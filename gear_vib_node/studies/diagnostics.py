@@ -26,11 +26,13 @@ from typing import Any
 
 import numpy as np
 
-from gear_vib_node import plots
 from gear_vib_node.batch.classifier import NearestCentroid, accuracy, confusion
-from gear_vib_node.batch.dataset import DatasetSpec, read_manifest, run_dataset
+from gear_vib_node.batch.dataset import read_manifest, run_dataset
+from gear_vib_node.batch.dataset_spec import DatasetSpec
 from gear_vib_node.batch.features import read_features, write_features
 from gear_vib_node.pages.markers import say, write_between
+from gear_vib_node.plots.diagnostics import plot_confusion
+from gear_vib_node.studies.figures import plot_indicator_trends
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = ROOT / "datasets" / "diagnostics.yaml"
@@ -281,12 +283,12 @@ def main(argv: list[str] | None = None) -> int:
         results["smallest_separated_mm"][name] = (f"{min(passed, key=float)} mm" if passed
                                                   else "none")
     for sig, points in results["trends"].items():
-        plots.plot_indicator_trends(points, PLOTTED, out / f"trends_{sig}.png",
+        plot_indicator_trends(points, PLOTTED, out / f"trends_{sig}.png",
                                     f"Indicators of {sig} against pinion crack depth "
                                     "(mean and spread over 5 seeds)")
     for name, res in results["classifier"].items():
         c = res["all"]
-        plots.plot_confusion(np.array(c["confusion"]), [f"{d:g} mm" for d in c["classes"]],
+        plot_confusion(np.array(c["confusion"]), [f"{d:g} mm" for d in c["classes"]],
                              out / f"confusion_{name}.png", f"Nearest centroid ({name}), "
                              f"seeds 3-4 held out: {100 * c['accuracy']:.1f} %")
     (out / "results.json").write_text(json.dumps(results, indent=1))

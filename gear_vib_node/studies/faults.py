@@ -17,12 +17,18 @@ import time
 from pathlib import Path
 from typing import Any
 
-from gear_vib_node import plots
 from gear_vib_node.analysis.stiffness import stiffness_report
 from gear_vib_node.config.params import Params
 from gear_vib_node.dsp import indicators as ind
 from gear_vib_node.numerics.simulation import Simulation
 from gear_vib_node.pages.markers import say, write_between
+from gear_vib_node.plots.diagnostics import (
+    plot_order_comparison,
+    plot_revolution_comparison,
+)
+from gear_vib_node.plots.stiffness import plot_fault_stiffness_grid
+from gear_vib_node.plots.style import operating_point
+from gear_vib_node.studies.figures import plot_severity_trend
 
 PE = {"mesh.stiffness_model": "potential_energy"}
 Z1, Z2 = 23, 47
@@ -59,8 +65,8 @@ def stiffness_of_faults(out: Path) -> dict[str, Any]:
         numbers[name] = {"largest_drop_pct": 100 * f["largest_drop_share"],
                          "mean_drop_pct": 100 * f["mean_drop_share"],
                          "at_pinion_deg": f["pinion_angle_deg"], "secant": f["secant"]}
-    plots.plot_fault_stiffness_grid(reports, out / "stiffness_faults.png",
-                                    plots.operating_point(Params.resolve(overrides=PE)))
+    plot_fault_stiffness_grid(reports, out / "stiffness_faults.png",
+                                    operating_point(Params.resolve(overrides=PE)))
     return numbers
 
 
@@ -83,15 +89,15 @@ def crack_trend(out: Path) -> dict[str, Any]:
         say(f"  crack {q:g} mm: drop {100 * drop:.2f} %, sidebands "
              f"{rows[-1]['sideband_rms']:.3g} m/s^2")
     healthy, cracked = runs[0.0], runs[1.5]
-    plots.plot_order_comparison(
+    plot_order_comparison(
         {name: ind.order_spectrum(c.channel("acc_y1"), c.channel("angle_pinion"))
          for name, c in (("healthy", healthy), ("crack 1.5 mm", cracked))},
         Z1, out / "orders_healthy_cracked.png", "acc_y1 (m/s$^2$)")
-    plots.plot_revolution_comparison(
+    plot_revolution_comparison(
         {name: ind.synchronous_average(c.channel("acc_y1"), c.channel("angle_pinion"))
          for name, c in (("healthy", healthy), ("crack 1.5 mm", cracked))},
         Z1, out / "revolution_healthy_cracked.png", "acc_y1 (m/s$^2$)")
-    plots.plot_severity_trend(rows, out / "crack_trend.png")
+    plot_severity_trend(rows, out / "crack_trend.png")
     return {"rows": rows}
 
 

@@ -140,7 +140,7 @@ def _support_modes() -> list[float]:
 
 def finding_fig9_10(out: Path, workers: int | None) -> dict[str, Any]:
     """Figs. 9-10: friction changes the period of motion at 570 and 1160 rpm."""
-    from gear_vib_node.plots import plot_file
+    from gear_vib_node.plots.files import plot_file
 
     result = {}
     for n in (570.0, 1160.0):
@@ -172,7 +172,7 @@ def _simulate(path: Path, overrides: dict, duration: float, transient: float) ->
 
 def finding_fig12_14(out: Path, workers: int | None) -> dict[str, Any]:
     """Figs. 12-14: rising Ra with friction only: bifurcations, chaos, the LLE."""
-    from gear_vib_node.plots import plot_file
+    from gear_vib_node.plots.files import plot_file
 
     rows = _sweep(out, "fig12_ra_friction", {"model.fractal": False,
                                              "operating.speed_rpm": 570.0},
@@ -213,7 +213,7 @@ def finding_fig15_17(out: Path, workers: int | None) -> dict[str, Any]:
 
 def finding_fig18_22(out: Path, workers: int | None) -> dict[str, Any]:
     """Figs. 18-22: friction and fractal backlash together."""
-    from gear_vib_node.plots import plot_file
+    from gear_vib_node.plots.files import plot_file
 
     speed = _sweep(out, "fig18_speed_coupled", {"surface.ra_um": 0.4},
                    [Axis.of("operating.speed_rpm", 500, 2000, 10)], workers)

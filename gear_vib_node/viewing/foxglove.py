@@ -14,16 +14,16 @@ import threading
 from pathlib import Path
 
 from gear_vib_node.config.params import Params
-from gear_vib_node.contract.runmeta import RunMeta
+from gear_vib_node.config.runmeta import RunMeta
 from gear_vib_node.contract.topics import published_topics
 from gear_vib_node.contract.wire import Serialized
 from gear_vib_node.errors import UserError
+from gear_vib_node.host.extras import install_command
 from gear_vib_node.numerics.simulation import Chunk
 from gear_vib_node.runtime.pacing import Pacer
 
 HOST = "127.0.0.1"  # loopback only: the server is for the app on this machine
-MISSING = ("--foxglove needs foxglove-sdk (pip install -e '.[foxglove]'; `make` installs "
-           "it)")
+MISSING = f"--foxglove needs foxglove-sdk, which is not installed: {install_command('foxglove')}"
 
 
 class FoxgloveOutlet:

@@ -10,8 +10,8 @@ COMPRESSION_NAMES = ("zstd", "lz4", "none")  # MCAP chunk compressions (recordin
 
 SCENARIO: tuple[Param, ...] = (  # a timeline of live changes
     Param("scenario.file", "str", "", "-",
-          "A scenario (YAML timeline of live changes at simulated times, scenario.py, "
-          "README); empty = none. --scenario F sets it."),
+          "A scenario (YAML timeline of live changes at simulated times, config/scenario.py, "
+          "docs/SCENARIOS.md); empty = none. --scenario F sets it."),
     Param("scenario.ramp_steps", "int", 20, "-",
           "A scenario ramp of a key other than the speed and the torque (which ramp "
           "exactly) goes in this many equal steps.", lo=1, hi=1000),
@@ -46,7 +46,7 @@ STREAM: tuple[Param, ...] = (  # output, pacing, the node
           hi=10000),
 )
 
-VIEW: tuple[Param, ...] = (  # Foxglove and PlotJuggler (runtime/views.py, README)
+VIEW: tuple[Param, ...] = (  # Foxglove and PlotJuggler (runtime/views.py, docs/VIEWING.md)
     Param("view.summary", "bool", True, "-",
           "Publish the summary topic: per chunk and channel RMS, peak, peak-to-peak, crest "
           "factor and kurtosis, for plotting trends over time (1.7 kB a chunk)."),
