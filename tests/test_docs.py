@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gear_vib_node.cli import parameters_markdown
+import pytest
+
 from gear_vib_node.config.params import Params
 from gear_vib_node.contract.channels import CHANNELS, CONDITION, CONDITION_KEYS, label, parse_label
 from gear_vib_node.model.outputs import OUTPUTS
+from gear_vib_node.pages.parameters import parameters_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -157,3 +159,43 @@ def test_reproduce_doc_writes_the_table_and_refuses_bad_input(tmp_path, capsys):
 
     assert main(["--out", str(out), "--doc", str(page)]) == 0
     assert page.read_text() == f"intro\n{begin}\n{numbers_table(*runs)}\n{end}\noutro\n"
+
+
+README_MAX_LINES = 250
+
+
+def test_readme_is_short_and_has_the_three_quick_starts():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= README_MAX_LINES
+    for start in ("subscribe to the topics", "record and load a recording",
+                  "a tiny labelled dataset"):
+        assert f"## Quick start: {start}" in text
+
+
+def test_every_relative_link_of_the_docs_exists():
+    import re
+
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    missing = []
+    for page in pages:
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", page.read_text()):
+            if "://" not in target and not (page.parent / target).exists():
+                missing.append(f"{page.relative_to(ROOT)}: {target}")
+    assert not missing, missing
+
+
+def test_the_readme_tiny_dataset_runs(tmp_path):
+    """The README's third quick start: datasets/tiny.yaml gives 4 labelled members."""
+    import csv
+
+    pytest.importorskip("dask")
+    from gear_vib_node.cli import main
+
+    out = tmp_path / "tiny"
+    assert main(["dataset", "--spec", str(ROOT / "datasets" / "tiny.yaml"), "--out",
+                 str(out), "--workers", "1"]) == 0
+    with open(out / "manifest.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["status"] for r in rows] == ["done"] * 4
+    assert sorted(r["fault"] for r in rows) == ["crack", "crack", "healthy", "healthy"]
+    assert {r["speed_rpm"] for r in rows} == {"800.0", "1200.0"}
