@@ -49,9 +49,11 @@ samples: $(KSTAMP)
 test: $(KSTAMP)
 	$(NETNS) 'ip link set lo up && exec $(MAKE) --no-print-directory test-inner'
 
+# both cores: tests go to two workers one by one, except a group that shares a fixture
+# (tests/test_install.py's venv), which stays on one worker
 test-inner:
 	$(BIN)/ruff check gear_vib_node tests bench
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup
 
 lint: $(STAMP)
 	$(BIN)/ruff check gear_vib_node tests bench

@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from gear_vib_node.config.params import Params
 from gear_vib_node.numerics.simulation import Chunk, Simulation
+
+# pytest-xdist runs two workers at once: each gets its own ROS domain (inherited by the
+# nodes it starts), so one worker's node never answers the other's subscribers
+_WORKER = os.environ.get("PYTEST_XDIST_WORKER", "")
+if _WORKER.startswith("gw"):
+    os.environ["ROS_DOMAIN_ID"] = str(10 + int(_WORKER[2:]))
 
 
 def run(overrides: dict | None = None, duration: float = 0.1, transient: float = 0.0,

@@ -21,8 +21,8 @@ def add_param_options(parser: argparse.ArgumentParser, scenario: bool = False) -
                         help=f"parameter preset (default {DEFAULT_PRESET})")
     if scenario:
         parser.add_argument("--scenario", metavar="F.yaml",
-                            help="a timeline of live changes at simulated times (docs/SCENARIOS.md, "
-                                 "scenarios/); sets scenario.file")
+                            help="a timeline of live changes at simulated times "
+                                 "(docs/SCENARIOS.md, scenarios/); sets scenario.file")
     parser.add_argument("--params-file", action="append", default=[], metavar="F",
                         help="YAML parameter file, nested or ROS ros__parameters form "
                              "(repeatable; later files win)")
