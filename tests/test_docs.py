@@ -104,6 +104,21 @@ def test_condition_topic_carries_every_fault_severity():
         "operating.speed_rpm", "operating.pinion_torque", "surface.ra_um"}
 
 
+def test_faults_md_sections_are_the_kinds_own():
+    """docs/FAULTS.md's fault models are each kind's DOC, in the registry's order."""
+    from gear_vib_node.model import faults
+    from gear_vib_node.pages.markers import markers
+    from gear_vib_node.studies.faults import MODELS_PAGE
+
+    begin, end = markers(MODELS_PAGE)
+    doc = (ROOT / "docs" / "FAULTS.md").read_text()
+    quoted = doc.split(begin, 1)[1].split(end, 1)[0].strip()
+    assert quoted == faults.doc_sections().strip(), (
+        "docs/FAULTS.md's fault models are stale: run `make faults`")
+    for kind in faults.KINDS:
+        assert kind.doc.strip().splitlines()[0] in quoted
+
+
 def test_faults_md_table_is_the_studys():
     """docs/FAULTS.md quotes the numbers `make faults` wrote to results.json."""
     import json

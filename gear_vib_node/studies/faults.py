@@ -20,6 +20,7 @@ from typing import Any
 from gear_vib_node.analysis.stiffness import stiffness_report
 from gear_vib_node.config.params import Params
 from gear_vib_node.dsp import indicators as ind
+from gear_vib_node.model import faults
 from gear_vib_node.numerics.simulation import Simulation
 from gear_vib_node.pages.markers import say, write_between
 from gear_vib_node.plots.diagnostics import (
@@ -45,6 +46,7 @@ FAULTS = {  # a moderate case of each tooth fault, on pinion tooth 0
     "wear 1 um, every tooth": {"fault.wear_depth_um": 1.0},
 }
 PAGE = "fault-study"  # the markers of the generated part (pages/markers.py)
+MODELS_PAGE = "fault-models"  # the markers of the kinds' sections (each kind's DOC)
 
 
 def _steady(over: dict, revolutions: int, rpm: float = RPM, fs: float = 51200.0):
@@ -174,7 +176,8 @@ def main(argv: list[str] | None = None) -> int:
         say(f"  {name}: {time.monotonic() - t0:.0f} s")
     (out / "results.json").write_text(json.dumps(results, indent=1))
     write_between(Path(args.doc), PAGE, table(results))
-    say(f"wrote {out}/ and the table of {args.doc}")
+    write_between(Path(args.doc), MODELS_PAGE, faults.doc_sections().rstrip())
+    say(f"wrote {out}/, the table and the fault models' sections of {args.doc}")
     return 0
 
 
