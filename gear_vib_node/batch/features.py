@@ -11,6 +11,7 @@ member's labels, so the table is ready for a classifier.
 from __future__ import annotations
 
 import csv
+import json
 import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -20,7 +21,8 @@ import numpy as np
 
 from gear_vib_node.config.params import Params
 from gear_vib_node.dsp.indicators import INDICATORS, condition_indicators
-from gear_vib_node.errors import UserError
+from gear_vib_node.errors import ParamError, UserError
+from gear_vib_node.recording.npz import NpzError, params_of, read_npz, require, same_length
 
 SHAFT_CHANNELS = {"pinion": ("angle_pinion", 0, "gear.teeth_pinion"),
                   "gear": ("angle_gear", 1, "gear.teeth_gear")}  # angle, pulse shaft, teeth
@@ -78,19 +80,32 @@ def _from_mcap(path: Path, shaft: str) -> Signals:
 def _from_npz(path: Path, shaft: str) -> Signals:
     from gear_vib_node.contract.channels import CHANNELS
 
-    with np.load(path, allow_pickle=False) as z:
-        params = Params.from_json(str(z["params_json"]))
-        arrays = {k: z[k] for k in z.files}
+    arrays = read_npz(path)
+    try:
+        params = Params.from_json(json.dumps(params_of(arrays, path)))
+    except ParamError as exc:
+        raise NpzError(f"{path}: its params_json is refused: {exc}") from exc
+    require(arrays, ["t"], path)
+    sensors = [n for n in arrays if n.startswith("sensor_") and n != "sensor_t"]
+    model = [n for n in arrays if n in CHANNELS and n != "t"]
+    same_length(arrays, ["t", *model], path)
+    if sensors:
+        require(arrays, ["sensor_t"], path)
+        same_length(arrays, ["sensor_t", *sensors], path)
     signals = {}
-    for name, x in arrays.items():
-        if name.startswith("sensor_") and name != "sensor_t":
-            unit = "V" if name.endswith("_v") else "m/s^2"
-            signals[name] = (arrays["sensor_t"], x, unit)
-        elif name in CHANNELS and name != "t":
-            signals[name] = (arrays["t"], x, CHANNELS[name].unit)
+    for name in sensors:
+        unit = "V" if name.endswith("_v") else "m/s^2"
+        signals[name] = (arrays["sensor_t"], arrays[name], unit)
+    for name in model:
+        signals[name] = (arrays["t"], arrays[name], CHANNELS[name].unit)
     angle_name, code, _ = SHAFT_CHANNELS[shaft]
     if angle_name in arrays:
         return Signals(signals, arrays["t"], arrays[angle_name], params)
+    if "pulse_t" not in arrays:
+        raise NpzError(f"{path}: has neither the {angle_name} array nor tachometer pulses; "
+                       "allowed an .npz of a run with either")
+    require(arrays, ["pulse_shaft", "pulse_index"], path)
+    same_length(arrays, ["pulse_t", "pulse_shaft", "pulse_index"], path)
     mine = arrays["pulse_shaft"] == code
     return _from_pulses(signals, arrays["pulse_t"][mine], arrays["pulse_index"][mine], params,
                         path, shaft)
@@ -129,6 +144,9 @@ def file_rows(path: Path, shaft: str, wanted: Sequence[str]) -> list[dict]:
                             f"{', '.join(data.signals)}")
         t, x, unit = data.signals[name]
         inside, angle = data.angle_at(t)
+        if not np.all(np.isfinite(x[inside])):
+            raise UserError(f"{path}: {name}: {np.count_nonzero(~np.isfinite(x[inside]))} "
+                            "samples are not finite (NaN or inf); allowed finite signals")
         try:
             values = condition_indicators(x[inside], angle, mesh_order)
         except ValueError as exc:
@@ -155,8 +173,11 @@ def sources(path: Path) -> Iterator[tuple[Path, dict[str, str]]]:
 
         found = sorted(p for p in path.iterdir() if p.suffix.lower() in (".mcap", ".npz"))
         for p in found:
-            if _split_index(p)[1] == 0:  # a split set's later parts load with the first
-                yield p, {}
+            stem, index = _split_index(p)
+            if index > 0 and p.suffix.lower() == ".mcap" and (
+                    p.with_name(f"{stem}_0{p.suffix}").exists()):
+                continue  # a split set's later parts load with its first
+            yield p, {}
         return
     if not path.exists():
         raise UserError(f"{path}: no such file or folder")

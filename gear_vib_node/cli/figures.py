@@ -8,6 +8,7 @@ from pathlib import Path
 
 from gear_vib_node.cli.options import add_param_options, positive_int, resolve_params
 from gear_vib_node.errors import ParamError, UserError
+from gear_vib_node.host.paths import IMAGE_SUFFIXES, check_output
 
 
 def _build_plot(sub) -> None:
@@ -46,6 +47,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from gear_vib_node.plots.files import plot_file
 
     channels = [c.strip() for c in args.channels.split(",")] if args.channels else None
+    check_output(args.out, "--out", folder=True, inputs=[args.path])
     try:
         paths = plot_file(Path(args.path), args.what, Path(args.out), channels=channels,
                           start=args.start, end=args.end)
@@ -61,10 +63,17 @@ def cmd_stiffness(args: argparse.Namespace) -> int:
     import json
 
     from gear_vib_node.analysis.stiffness import stiffness_report, write_csv
+    from gear_vib_node.model.feasibility import check as check_feasible
 
     if args.points > 100_000:
         raise ParamError(f"--points: {args.points} is out of range; allowed [1, 100000]")
     params = resolve_params(args)
+    check_feasible(params)  # what simulate refuses, the stiffness refuses too
+    if args.out:
+        check_output(args.out, "--out", suffixes=(".csv",))
+    if args.plot:
+        check_output(args.plot, "--plot", suffixes=IMAGE_SUFFIXES,
+                     inputs=[args.out] if args.out else [])
     report = stiffness_report(params, args.points, args.revolution)
     if args.out:
         write_csv(report, Path(args.out), params["gear.teeth_pinion"])

@@ -7,6 +7,8 @@
   the usual 51.2 kHz output and two decades above the Table 2 pair's fastest mode.
 - A static equilibrium exists (model.equilibrium): the teeth can carry the load.
 - The limits each fault kind declares (model/faults/): what the model cannot describe.
+- Each bore is narrower than its gear's root circle: the tooth-resolved stiffness rests the
+  teeth on the rim between the two (Sainsot's fillet foundation).
 
 Every refusal is a ParamError that name the key to change.
 """
@@ -22,6 +24,7 @@ from gear_vib_node.model import faults
 from gear_vib_node.model.equilibrium import static_equilibrium
 from gear_vib_node.model.modes import linear_system
 from gear_vib_node.model.packing import Values, pack
+from gear_vib_node.model.pair import pair_geometry
 
 MAX_MODE_HZ = 1.0e6
 
@@ -56,10 +59,23 @@ def check_modes(params: Values) -> None:
         "and the run would crawl): raise the mass or inertia, or soften the stiffness")
 
 
+def check_bores(params: Values) -> None:
+    """Refuse a bore as wide as its gear's root circle (no rim left under the teeth)."""
+    pair = pair_geometry(params)
+    for name, tooth in (("pinion", pair.pinion), ("gear", pair.gear)):
+        key = f"gear.{name}_bore_mm"
+        root_mm = 2e3 * tooth.rf
+        if params[key] >= root_mm:
+            raise ParamError(f"{key}: {params[key]:g} mm is not inside the {name}'s root "
+                             f"circle ({root_mm:.4g} mm across); allowed below {root_mm:.4g} "
+                             "mm")
+
+
 def check(params: Values) -> None:
     """Every check of this module; raises ParamError (NoEquilibriumError) on the first
     failure: the modes, each fault kind's limits (model/faults/), the equilibrium."""
     check_modes(params)
+    check_bores(params)
     packed = pack(params)
     faults.check_feasible(params, packed.p)
     static_equilibrium(packed)

@@ -26,6 +26,7 @@ from gear_vib_node.plots.style import (
     values_of,
 )
 from gear_vib_node.plots.sweeps import _plot_sweep_files, load_sweep
+from gear_vib_node.recording.npz import read_npz, same_length
 
 SERIES_WHATS = ("time", "phase", "poincare", "fft", "orders", "all")  # .npz and .mcap
 
@@ -72,17 +73,14 @@ def load_series(path: str | Path) -> Series:
     """The DTE of an npz (``gear-vib simulate``) or an MCAP recording."""
     path = Path(path)
     if path.suffix.lower() == ".npz":
-        try:
-            with np.load(path, allow_pickle=False) as d:
-                arrays = {k: d[k] for k in d.files}
-        except (OSError, ValueError) as exc:
-            raise ValueError(f"{path}: cannot read as npz ({exc})") from exc
+        arrays = read_npz(path)
         missing = [k for k in ("t", "dte_loa", "dte_loa_rate") if k not in arrays]
         if missing:
             hint = ("; for a sweep's spectra pass the sweep CSV" if "amplitude" in arrays
                     else "")
             raise ValueError(f"{path}: not a `gear-vib simulate` npz (no "
                              f"{', '.join(missing)} array){hint}")
+        same_length(arrays, ["t", "dte_loa", "dte_loa_rate"], path)
         params = values_of(str(arrays["params_json"])) if "params_json" in arrays else {}
         channels = {k: v for k, v in arrays.items() if v.ndim == 1 and v.size == arrays["t"]
                     .size and v.dtype.kind == "f"}
@@ -223,13 +221,16 @@ def plot_file(path: str | Path, what: str = "all", out_dir: str | Path | None = 
     if not path.exists() and kind == "csv":
         raise FileNotFoundError(f"{path}: no such file")
     out_dir = Path(out_dir) if out_dir is not None else path.parent
-    out_dir.mkdir(parents=True, exist_ok=True)
     name = path.stem if path.suffix else path.name
+    # the input is read before the folder is made: a broken input leaves nothing behind
     if kind == "series":
         series = load_series(path).window(start, end)
+        out_dir.mkdir(parents=True, exist_ok=True)
         return _plot_series(series, what, out_dir, name, poincare,
                             tuple(channels) if channels else ("dte_loa",))
-    return _plot_sweep_files(load_sweep(path), what, out_dir, name)
+    sweep = load_sweep(path)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return _plot_sweep_files(sweep, what, out_dir, name)
 
 
 def _plot_series(s: Series, what: str, out_dir: Path, name: str, method: str,

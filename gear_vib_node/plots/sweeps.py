@@ -269,9 +269,22 @@ class Sweep:
 
 
 def _read_csv(path: Path) -> list[dict[str, str]]:
-    with open(path, newline="") as fh:
-        return [{k.strip(): (v or "").strip() for k, v in r.items() if k is not None}
-                for r in csv.DictReader(fh)]
+    """The rows of a CSV whose every row has every column of its header."""
+    try:
+        with open(path, newline="") as fh:
+            reader = csv.DictReader(fh)
+            raw = list(reader)
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise ValueError(f"{path}: not a CSV file ({exc})") from exc
+    width = len(reader.fieldnames or ())
+    for line, r in enumerate(raw, 2):
+        have = sum(v is not None for k, v in r.items() if k is not None)
+        if have != width or None in r:
+            raise ValueError(f"{path}: line {line} has {have + len(r.get(None) or ())} of "
+                             f"the header's {width} columns; allowed rows of the header's "
+                             "width (a sweep results file as gear-vib sweep writes it)")
+    return [{k.strip(): (v or "").strip() for k, v in r.items() if k is not None}
+            for r in raw]
 
 
 def load_sweep(path: str | Path) -> Sweep:

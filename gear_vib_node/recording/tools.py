@@ -20,6 +20,7 @@ from mcap.records import Channel, Chunk, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from gear_vib_node.config.runmeta import iso_utc
+from gear_vib_node.host.paths import check_output
 from gear_vib_node.recording.bag import (
     FileStats,
     FileTable,
@@ -223,6 +224,7 @@ def recover(src: str | Path, dst: str | Path | None = None, compression: str = "
         return recover_bag(bag, compression, only=None if src.is_dir() else src)
     files = recording_files(src)
     dst = Path(dst) if dst is not None else src.with_name(src.stem + ".recovered.mcap")
+    check_output(dst, "--out", inputs=files)
     if dst.exists() and not force:
         raise RecordingError(f"{dst}: exists; choose another name or pass --force")
     if dst.resolve() in {f.resolve() for f in files}:

@@ -11,7 +11,6 @@ MCAP streams. Memory is what one chunk takes in flight.
 from __future__ import annotations
 
 import math
-import os
 import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -21,7 +20,7 @@ from gear_vib_node.config.params import Params
 from gear_vib_node.contract.channels import CHANNELS
 from gear_vib_node.contract.topics import load_topics
 from gear_vib_node.errors import UserError
-from gear_vib_node.host.paths import existing_folder
+from gear_vib_node.host.paths import check_output, existing_folder
 
 MAX_RUN_S = 1.0e6  # simulated seconds a single run may ask for (11.6 days)
 _STATE_DOUBLES = 14
@@ -130,23 +129,13 @@ def available_memory() -> int:
 
 
 def check_output_path(path: Path) -> None:
-    """The file can be created, checked without creating anything that stays: not a
-    directory, its nearest existing folder is a folder and can be written (a probe file
-    is made and removed there). Missing folders are made later, by the outlet, once the
+    """The file can be created, checked without creating anything that stays (see
+    ``host.paths.check_output``). Missing folders are made later, by the outlet, once the
     run is known to go ahead."""
-    if path.is_dir():
-        raise ResourceError(f"--out {path}: is a directory; allowed: a file name")
-    folder = existing_folder(path)
-    if not folder.is_dir():
-        raise ResourceError(f"--out {path}: {folder} is not a folder")
-    probe = folder / f".gear_vib_probe-{os.getpid()}"
     try:
-        probe.write_bytes(b"")
-    except OSError as exc:
-        raise ResourceError(f"--out {path}: cannot write there ({exc.strerror or exc})"
-                            ) from exc
-    finally:
-        probe.unlink(missing_ok=True)
+        check_output(path, "--out")
+    except UserError as exc:
+        raise ResourceError(str(exc)) from exc
 
 
 def check_fits(est: Estimate, path: Path, min_free_bytes: int = 0) -> None:
