@@ -7,8 +7,11 @@ the worker that ran it or the order, so results do not depend on the number of w
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
+
+from gear_vib_node.errors import UserError, shorten
 
 
 def run_unordered(fn: Callable[..., Any], tasks: Sequence[tuple], workers: int | None = None,
@@ -30,7 +33,9 @@ def run_unordered(fn: Callable[..., Any], tasks: Sequence[tuple], workers: int |
     if scheduler is None:
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                                processes=True, host="127.0.0.1", dashboard_address=None)
-    client = Client(cluster if cluster is not None else scheduler)
+        client = Client(cluster)
+    else:
+        client = connect(Client, scheduler)
     try:
         futures = [client.submit(fn, *args, pure=False) for args in tasks]
         for fut in as_completed(futures):
@@ -39,3 +44,34 @@ def run_unordered(fn: Callable[..., Any], tasks: Sequence[tuple], workers: int |
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+SCHEDULER_URL = re.compile(r"^(tcp|tls)://[A-Za-z0-9.\-\[\]:]+:(\d{1,5})$")
+CONNECT_TIMEOUT_S = 10
+
+
+def check_scheduler(url: str) -> None:
+    """A scheduler address: tcp://host:port (or tls://), the port in [1, 65535]."""
+    m = SCHEDULER_URL.match(url)
+    if not m or not 1 <= int(m.group(2)) <= 65535:
+        raise UserError(f"--scheduler {shorten(url)}: not a scheduler address; allowed "
+                        "tcp://host:port, e.g. tcp://127.0.0.1:8786")
+
+
+def connect(client_type: Any, url: str) -> Any:
+    """A client of the scheduler at ``url``, or a UserError when none answers there."""
+    check_scheduler(url)
+    try:
+        return client_type(url, timeout=f"{CONNECT_TIMEOUT_S}s")
+    except (OSError, TimeoutError) as exc:
+        raise UserError(f"--scheduler {url}: no scheduler answered within "
+                        f"{CONNECT_TIMEOUT_S} s ({type(exc).__name__}); allowed the address "
+                        "of a running dask scheduler") from exc
+
+
+def reach_scheduler(url: str) -> None:
+    """Connect to the scheduler at ``url`` and let go: a run checks it answers before it
+    makes anything (a dataset folder, a results file)."""
+    from dask.distributed import Client
+
+    connect(Client, url).close()

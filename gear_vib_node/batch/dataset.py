@@ -25,6 +25,7 @@ in which they run, nor on the other members.
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import math
 import re
@@ -35,10 +36,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gear_vib_node.batch.dataset_spec import DatasetSpec, package_version, spec_error
+from gear_vib_node.batch.dataset_spec import SEED_KEYS, DatasetSpec, package_version, spec_error
 from gear_vib_node.config.params import Params
 from gear_vib_node.contract.channels import CONDITION_KEYS
 from gear_vib_node.errors import ParamError, UserError, shorten
+from gear_vib_node.host.interrupt import StopRequest
 from gear_vib_node.model import faults
 
 # column -> meaning; the manifest's first columns, before the labels
@@ -58,6 +60,8 @@ TRAILING_COLUMNS: dict[str, str] = {
     "transient_s": "seconds simulated and discarded before",
     "samples": "output samples written",
     "wall_s": "wall time of the member (s)",
+    "bytes": "size of the member's file (bytes)",
+    "sha256": "SHA-256 of the member's file: a rerun redoes a member whose file differs",
     "spec_hash": "hash of the spec (dataset.json)",
     "version": "gear_vib_node version",
     "message": "why a member failed (empty when done)",
@@ -87,6 +91,7 @@ def members_of(spec: DatasetSpec) -> list[Member]:
     width = max(5, len(str(spec.member_count - 1)))
     grids = [f.values for f in spec.factors]
     out = []
+    checked: set[str] = set()
     combos = itertools.product(*grids, spec.seeds)
     for index, combo in enumerate(combos):
         *values, seed = combo
@@ -95,11 +100,12 @@ def members_of(spec: DatasetSpec) -> list[Member]:
         if spec.topics:
             overrides["record.topics"] = list(spec.topics)
         mid = f"m{index:0{width}d}"
+        shown = ", ".join(f"{k}={v}" for k, v in zip(
+            (f.key for f in spec.factors), values, strict=True))
         try:
             params = base.updated(overrides)
+            _check_feasible_once(params, checked)
         except ParamError as exc:
-            shown = ", ".join(f"{k}={v}" for k, v in zip(
-                (f.key for f in spec.factors), values, strict=True))
             raise spec_error(f"member {mid} ({shown})", str(exc)) from exc
         if spec.channels:
             _check_channels(spec.channels, params, mid)
@@ -107,6 +113,19 @@ def members_of(spec: DatasetSpec) -> list[Member]:
         out.append(Member(index, mid, f"{mid}.{spec.format}", params.to_json(),
                           index % len(spec.seeds), seed, labels))
     return out
+
+
+def _check_feasible_once(params: Params, checked: set[str]) -> None:
+    """What ``simulate`` refuses, refused here too (the supports' equilibrium, the fault
+    kinds' limits, the modes), once per parameter set but for the seeds: replicates
+    differ in draws, not in what can be simulated."""
+    from gear_vib_node.model.feasibility import check
+
+    key = json.dumps({k: v for k, v in params.values.items() if k not in SEED_KEYS},
+                     sort_keys=True)
+    if key not in checked:
+        check(params)
+        checked.add(key)
 
 
 def _check_channels(channels: Sequence[str], params: Params, mid: str) -> None:
@@ -166,8 +185,23 @@ def make_member(params_json: str, duration_s: float, transient_s: float, start_n
         remove_member_files(target)
         return {"status": "failed", "message": str(exc), "samples": 0,
                 "wall_s": round(time.perf_counter() - t0, 3)}
+    size, digest = file_digest(target)
     return {"status": "done", "message": "", "samples": summary.samples,
-            "wall_s": round(time.perf_counter() - t0, 3)}
+            "wall_s": round(time.perf_counter() - t0, 3), "bytes": size, "sha256": digest}
+
+
+def file_digest(path: Path) -> tuple[int, str]:
+    """(size in bytes, SHA-256 hex) of a file."""
+    with open(path, "rb") as fh:
+        return path.stat().st_size, hashlib.file_digest(fh, "sha256").hexdigest()
+
+
+def _intact(path: Path, row: Mapping[str, str]) -> bool:
+    """Whether a done member's file is still the one its row describes (size first: a
+    truncated file is found without reading it)."""
+    if not path.is_file() or str(path.stat().st_size) != row.get("bytes"):
+        return False
+    return file_digest(path)[1] == row.get("sha256")
 
 
 def _npz_keep(channels: Sequence[str]) -> list[str] | None:
@@ -236,7 +270,7 @@ class DatasetFolder:
             raise UserError(f"{self.manifest}: its columns are not this spec's; remove the "
                             "folder or choose another --out")
         return {r["member"] for r in rows
-                if r["status"] == "done" and (self.folder / r["file"]).exists()}
+                if r["status"] == "done" and _intact(self.folder / r["file"], r)}
 
     def _write_record(self) -> None:
         body = {"spec_hash": self.spec.digest, "version": package_version(),
@@ -335,16 +369,35 @@ def run_dataset(spec: DatasetSpec, out: Path, workers: int | None = None,
     tasks = [(m.params_json, spec.duration_s, spec.transient_s, spec.start_ns,
               str((out / m.file).resolve()), spec.channels, m.index) for m in todo]
     t0 = time.monotonic()
-    failed = 0
+    failed = done_now = 0
     by_index = {m.index: m for m in todo}
-    for i, (index, result) in enumerate(run_unordered(_indexed_member, tasks, workers,
-                                                      scheduler), 1):
-        folder.append(by_index[index], result)
-        failed += result["status"] != "done"
-        if progress:
-            progress(i, len(todo), time.monotonic() - t0, failed)
-    folder.finish()
+    results = run_unordered(_indexed_member, tasks, workers, scheduler)
+    with StopRequest() as stop:
+        try:
+            for index, result in results:
+                folder.append(by_index[index], result)
+                done_now += 1
+                failed += result["status"] != "done"
+                if progress:
+                    progress(done_now, len(todo), time.monotonic() - t0, failed)
+                if stop.requested:
+                    break
+        finally:
+            results.close()  # a cluster's workers stop with it
+            folder.finish()
+    if stop.requested:
+        raise DatasetStopError(stop.requested, done_now, len(todo))
     return len(todo), failed
+
+
+class DatasetStopError(Exception):
+    """A signal stopped the run after ``done`` of ``todo`` members; the manifest lists
+    them, and a rerun makes the rest."""
+
+    def __init__(self, signal_name: str, done: int, todo: int):
+        super().__init__(f"{signal_name}: stopped after {done} of {todo} members; the "
+                         "manifest lists them, and a rerun with the same spec makes the rest")
+        self.done, self.todo = done, todo
 
 
 def _indexed_member(*args: Any) -> tuple[int, dict[str, Any]]:

@@ -27,29 +27,13 @@ from gear_vib_node.schema.tree import flatten
 
 SPEC_KEYS = ("base", "factors", "replicates", "duration_s", "transient_s", "start_time",
              "topics", "channels", "format")
-
-
 BASE_KEYS = ("preset", "params_files", "parameters", "scenario")
-
-
 DISTRIBUTIONS = ("uniform", "log_uniform", "choice")
-
-
 FORMATS = ("mcap", "npz")
-
-
 SEED_KEYS = tuple(k for k, p in SCHEMA.items() if k.endswith("seed") and p.type == "int")
-
-
 MAX_MEMBERS = 100_000
-
-
 MAX_COUNT = 10_000
-
-
 DEFAULT_START = "2026-01-01T00:00:00Z"  # every member's t = 0: fixed, so files repeat
-
-
 DRAWS = 4  # randomness source tag of the factors' draws (see randomness.py)
 
 
@@ -82,6 +66,9 @@ class Factor:
                               "(also log_uniform, choice)")
         out = []
         for v in values:
+            if spec.type in ("float", "int", "float_list") and isinstance(v, str):
+                raise spec_error(f"factors.{key}", f"{shorten(v)} is text; allowed numbers "
+                                  f"for a {spec.type} key (write 800, not \"800\")")
             try:
                 value = spec.coerce(v)
                 spec.check(value)
@@ -196,6 +183,8 @@ class DatasetSpec:
             raise spec_error("factors", "allowed a mapping of parameter keys to values")
         factors = tuple(Factor.of(str(k), v, i) for i, (k, v) in enumerate(factors_raw.items()))
         seeds, seed_keys = _replicates(raw.get("replicates") or {})
+        seed_keys = _seed_keys_beside(factors, seed_keys, "replicates" in raw
+                                      and "keys" in (raw.get("replicates") or {}))
         for name, allow_zero in (("duration_s", False), ("transient_s", True)):
             value = raw.get(name, 1.0 if name == "duration_s" else 0.3)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -217,6 +206,9 @@ class DatasetSpec:
         if channels and fmt != "npz":
             raise spec_error("channels", "applies to format npz (an MCAP member keeps "
                               "msgs_doc's layouts: choose its topics instead)")
+        if not any(raw.get(k) for k in ("base", "factors", "replicates")):
+            raise spec_error("(the whole spec)", "empty: no base, factors or replicates; "
+                              "allowed a spec as in docs/DATASETS.md")
         spec = cls(source, raw, files_text, base.get("preset"), params_files, parameters,
                    factors, seeds, seed_keys, float(raw.get("duration_s", 1.0)),
                    float(raw.get("transient_s", 0.3)), start_ns, topics, channels, fmt)
@@ -303,6 +295,20 @@ def _replicates(raw: Any) -> tuple[tuple[int, ...], tuple[str, ...]]:
         raise spec_error("replicates.keys", f"{shorten(bad[0])} is not a seed key; allowed "
                           f"{', '.join(SEED_KEYS)}")
     return tuple(seeds), tuple(keys)
+
+
+def _seed_keys_beside(factors: tuple[Factor, ...], seed_keys: tuple[str, ...],
+                      named: bool) -> tuple[str, ...]:
+    """The seed keys the replicates set, beside the factors: a factor on a seed key
+    takes that key from the replicates (which would set it to the replicate's seed and
+    make members of different labels identical). A key both a factor and named in
+    replicates.keys is a conflict."""
+    on_seeds = [f.key for f in factors if f.key in seed_keys]
+    if on_seeds and named:
+        raise spec_error(f"factors.{on_seeds[0]}", "a seed key that replicates.keys sets "
+                          "too; allowed one of the two (drop it from replicates.keys, or "
+                          "from factors)")
+    return tuple(k for k in seed_keys if k not in on_seeds)
 
 
 def package_version() -> str:

@@ -127,6 +127,9 @@ def _flat(d: dict, prefix: str = "") -> dict:
     return out
 
 
+MAX_POINTS = 100_000  # points of a sweep, as the dataset spec bounds its members
+
+
 @dataclass(frozen=True)
 class Axis:
     """One swept parameter: key and values (inclusive of stop, within rounding)."""
@@ -137,9 +140,17 @@ class Axis:
     @classmethod
     def of(cls, key: str, start: float, stop: float, step: float) -> Axis:
         """start, start+step, ... up to stop; raises ValueError on an empty or endless axis."""
+        if not all(math.isfinite(v) for v in (start, stop, step)):
+            raise ValueError(f"--start, --stop, --step for {key}: {start:g}, {stop:g}, "
+                             f"{step:g}; allowed finite numbers")
         if not step > 0 and start != stop:
             raise ValueError(f"--step for {key}: {step:g} must be > 0")
-        n = 1 if start == stop else int(math.floor((stop - start) / step + 1e-9)) + 1
+        span = (stop - start) / step if start != stop else 0.0
+        if span + 1 > MAX_POINTS:
+            raise ValueError(f"--step for {key}: {step:g} gives {span + 1:.3g} points from "
+                             f"{start:g} to {stop:g}; allowed at most {MAX_POINTS} "
+                             "points")
+        n = 1 if start == stop else int(math.floor(span + 1e-9)) + 1
         if n < 1:
             raise ValueError(f"--start {start:g} .. --stop {stop:g} for {key}: empty range")
         return cls(key, tuple(round(start + i * step, 12) for i in range(n)))
@@ -409,6 +420,8 @@ def axes_from_args(params: Iterable[str], starts: Iterable[float], stops: Iterab
     params, starts, stops, steps = map(list, (params, starts, stops, steps))
     if not 1 <= len(params) <= 2 or not len(params) == len(starts) == len(stops) == len(steps):
         raise ParamError("sweep: give one or two --param, each with --start, --stop, --step")
+    if len(params) == 2 and params[0] == params[1]:
+        raise ParamError(f"--param {params[1]}: given twice; allowed two different keys")
     axes = []
     for key, a, b, s in zip(params, starts, stops, steps, strict=True):
         if key not in SCHEMA:
@@ -422,4 +435,8 @@ def axes_from_args(params: Iterable[str], starts: Iterable[float], stops: Iterab
             axes.append(Axis.of(key, a, b, s))
         except ValueError as exc:
             raise ParamError(str(exc)) from exc
+    total = math.prod(len(a.values) for a in axes)
+    if total > MAX_POINTS:
+        raise ParamError(f"--step: {' x '.join(str(len(a.values)) for a in axes)} = {total} "
+                         f"points; allowed at most {MAX_POINTS}")
     return axes

@@ -8,8 +8,15 @@ import os
 import sys
 from pathlib import Path
 
-from gear_vib_node.cli.options import EXIT_FAILED, add_param_options, resolve_params
+from gear_vib_node.batch.cluster import check_scheduler, reach_scheduler
+from gear_vib_node.cli.options import (
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    add_param_options,
+    resolve_params,
+)
 from gear_vib_node.errors import ParamError
+from gear_vib_node.host.paths import IMAGE_SUFFIXES, check_output
 
 
 def _build_sweep(sub) -> None:
@@ -87,12 +94,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             raise ParamError(f"{name}: {v} is out of range; allowed [{low}, 1000000]")
     if args.workers is not None and not 0 <= args.workers <= 1024:
         raise ParamError(f"--workers: {args.workers} is out of range; allowed [0, 1024]")
-    out = Path(args.out)
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
+    out = check_output(args.out, "--out", suffixes=(".csv",))
+    if args.plot:
+        check_output(args.plot, "--plot", suffixes=IMAGE_SUFFIXES, inputs=[out])
     settings = SweepSettings.of(params, axes, args.transient_cycles, args.record_cycles,
                                 args.lyapunov)
     n_points = 1
     for a in axes:
         n_points *= len(a.values)
+    if args.scheduler is not None:
+        reach_scheduler(args.scheduler)
     print(f"gear-vib sweep: {n_points} points of {' x '.join(a.key for a in axes)} into "
           f"{out}", file=sys.stderr)
     done = run_sweep(params.to_json(), axes, out, args.transient_cycles, args.record_cycles,
@@ -108,20 +121,34 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_dataset(args: argparse.Namespace) -> int:
     """``gear-vib dataset``: check the spec and its members, then run them (or plan)."""
-    from gear_vib_node.batch.dataset import describe_plan, plan, print_progress, run_dataset
+    from gear_vib_node.batch.dataset import (
+        DatasetStopError,
+        describe_plan,
+        plan,
+        print_progress,
+        run_dataset,
+    )
     from gear_vib_node.batch.dataset_spec import DatasetSpec
 
     if args.workers is not None and not 0 <= args.workers <= 1024:
         raise ParamError(f"--workers: {args.workers} is out of range; allowed [0, 1024]")
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
     spec = DatasetSpec.read(args.spec)
-    out = Path(args.out)
+    out = check_output(args.out, "--out", folder=True, inputs=[args.spec])
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if args.dry_run:
         print(describe_plan(spec, plan(spec, out, max(workers, 1)), max(workers, 1)))
         return 0
+    if args.scheduler is not None:
+        reach_scheduler(args.scheduler)
     print(f"gear-vib dataset: {spec.member_count} members of {args.spec} into {out}",
           file=sys.stderr)
-    done, failed = run_dataset(spec, out, args.workers, args.scheduler, print_progress)
+    try:
+        done, failed = run_dataset(spec, out, args.workers, args.scheduler, print_progress)
+    except DatasetStopError as exc:
+        print(f"gear-vib: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     print(f"computed {done} members ({spec.member_count - done} were already done"
           f"{f'; {failed} failed: see the manifest' if failed else ''}); manifest "
           f"{out / 'manifest.csv'}", file=sys.stderr)
@@ -132,7 +159,8 @@ def cmd_indicators(args: argparse.Namespace) -> int:
     """``gear-vib indicators``: one row per file and signal."""
     from gear_vib_node.batch.features import write_features
 
-    rows = write_features(Path(args.path), Path(args.out), args.shaft, args.signals)
+    out = check_output(args.out, "--out", suffixes=(".csv",), inputs=[args.path])
+    rows = write_features(Path(args.path), out, args.shaft, args.signals)
     print(f"wrote {args.out}: {rows} rows", file=sys.stderr)
     return 0
 

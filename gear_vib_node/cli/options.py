@@ -14,6 +14,7 @@ EXIT_USAGE = 2
 
 
 EXIT_FAILED = 1
+EXIT_INTERRUPTED = 130  # stopped by SIGINT or SIGTERM, cleanly (128 + SIGINT)
 
 
 def add_param_options(parser: argparse.ArgumentParser, scenario: bool = False) -> None:

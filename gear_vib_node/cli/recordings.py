@@ -4,8 +4,10 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
+from gear_vib_node.cli.options import EXIT_FAILED
 from gear_vib_node.config.keys.run import COMPRESSION_NAMES
 from gear_vib_node.errors import ParamError
 
@@ -45,6 +47,12 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+# replay's pace against the recording's: slower would sit for hours between messages,
+# faster than any subscriber takes them
+MIN_RATE, MAX_RATE = 1e-3, 1e3
+MAX_DELAY_S = 3600.0  # the longest wait for subscribers before the first message
+
+
 def cmd_recover(args: argparse.Namespace) -> int:
     """``gear-vib recover``: a clean copy, or a bag repaired in place."""
     from gear_vib_node.recording.tools import recover
@@ -52,16 +60,24 @@ def cmd_recover(args: argparse.Namespace) -> int:
     n, files = recover(Path(args.path), Path(args.out) if args.out else None,
                        args.compression, args.force)
     where = args.out or args.path
+    if n == 0:
+        print(f"gear-vib: error: recover {args.path}: nothing was recoverable (no complete "
+              f"chunk in {files} file(s))", file=sys.stderr)
+        return EXIT_FAILED
     print(f"recovered {where}: {n} messages from {files} file(s)")
     return 0
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
     """``gear-vib replay``."""
+    if not MIN_RATE <= args.rate <= MAX_RATE:
+        raise ParamError(f"--rate: {args.rate:g} is out of range; allowed [{MIN_RATE:g}, "
+                         f"{MAX_RATE:g}] (times the recorded pace)")
+    if not 0.0 <= args.delay <= MAX_DELAY_S:
+        raise ParamError(f"--delay: {args.delay:g} s is out of range; allowed [0, "
+                         f"{MAX_DELAY_S:g}] s")
     from gear_vib_node.ros.replay import replay
 
-    if not args.rate > 0:
-        raise ParamError(f"--rate: {args.rate:g} is out of range; allowed (0, inf)")
     return replay(args.path, args.rate, args.loop, args.topics, args.clock, args.reliable,
                   args.delay)
 
