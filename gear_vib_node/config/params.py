@@ -25,9 +25,13 @@ from gear_vib_node.schema import tree
 __all__ = ["SCHEMA", "ParamError", "Params", "defaults", "suggest"]
 
 
+ALIASES = {a.lower(): k for k, p in SCHEMA.items() for a in p.aliases}
+
+
 def suggest(key: str) -> str:
-    """A ' Did you mean ...?' hint with the closest keys of the schema, or ''."""
-    return tree.suggest(key, SCHEMA.keys())
+    """A ' Did you mean ...?' hint with the closest keys of the schema (by their aliases,
+    then by spelling), or ''."""
+    return tree.suggest(key, SCHEMA.keys(), ALIASES)
 
 
 def defaults() -> dict[str, Any]:

@@ -43,6 +43,10 @@ from gear_vib_node.schema.tree import flatten
 
 ENDS = ("hold", "loop", "stop")
 MAX_STEPS = 10_000
+# YAML values per step the reader allows a scenario: a step of one change is 7 (its
+# mapping, at and its time, the verb and its mapping, the key and its value); 16 leaves
+# room for a few keys a step, so the step limit, not the reader's, is the one that applies
+NODES_PER_STEP = 16
 
 
 @dataclass(frozen=True)
@@ -101,7 +105,7 @@ def load_scenario(path: str | Path, params: Params) -> Scenario:
     from gear_vib_node.schema.yaml_input import parse, read_text
 
     text = read_text(path, "scenario")
-    doc = parse(text, str(path))
+    doc = parse(text, str(path), MAX_STEPS * NODES_PER_STEP)
     return parse_scenario(doc, params, str(path), text)
 
 

@@ -263,11 +263,12 @@ class GearVibNode(Node):
         self._emit([Serialized("/diagnostics", DIAGNOSTICS_TYPE,
                                encode_diagnostics(ns, [status]), ns)])
 
-    def status_line(self) -> str:
-        """One line: simulated time, achieved factor, chunks, overruns, errors."""
+    def status_line(self, whole_run: bool = False) -> str:
+        """One line: simulated time, achieved factor, chunks, overruns, errors;
+        ``whole_run``: the factor achieved over the whole run (the last line)."""
         if self._status_reporter is None:
             return f"[{self.get_name()}] not started"
-        return self._status_reporter.status_line(self.get_name())
+        return self._status_reporter.status_line(self.get_name(), whole_run)
 
     def _print_status(self) -> None:
         print(self.status_line(), file=sys.stderr, flush=True)
@@ -338,7 +339,7 @@ def run(overrides: dict[str, Any], ros_args: list[str], preset: str | None = Non
         if node.pipeline.scenario_ended:
             print(f"[{node.get_name()}] the scenario ended the run at "
                   f"{node.sim.stop_at:g} s", file=sys.stderr, flush=True)
-        print(node.status_line(), file=sys.stderr, flush=True)
+        print(node.status_line(whole_run=True), file=sys.stderr, flush=True)
         return 0
     except UserError as exc:
         print(f"gear-vib: error: {exc}", file=sys.stderr)

@@ -55,6 +55,7 @@ class Reporter:
         self.recording = recording
         self.clock = clock
         self._mark = self._now()
+        self._start = self._mark
 
     def _now(self) -> tuple[float, float, int, int, int, int, int]:
         st = self.pipeline.stats
@@ -75,12 +76,15 @@ class Reporter:
                                                            strict=True)})
         return out
 
-    def report(self) -> Report:
-        """The figures since the last report, and a new mark."""
+    def report(self, whole_run: bool = False) -> Report:
+        """The figures since the last report, and a new mark; ``whole_run``: since the
+        start, leaving the mark (the last line of a stopped node: its last window may be a
+        fraction of a chunk)."""
         now = self._now()
-        wall0, sim0, chunks0, over0, sat0, err0, clip0 = self._mark
+        wall0, sim0, chunks0, over0, sat0, err0, clip0 = self._start if whole_run else self._mark
         wall, sim, chunks, over, sat, err, clip = now
-        self._mark = now
+        if not whole_run:
+            self._mark = now
         achieved = (sim - sim0) / (wall - wall0) if wall > wall0 else 0.0
         win = self.pipeline.stats.window(chunks0)
         p50, p99 = self.pipeline.stats.jitter_ms()
@@ -127,10 +131,10 @@ class Reporter:
             return OFF, ""
         return self.recording.state, self.recording.detail
 
-    def status_line(self, name: str) -> str:
+    def status_line(self, name: str, whole_run: bool = False) -> str:
         """One line: simulated time, achieved factor, chunks, overruns, errors, and the
-        recording when it failed."""
-        r = self.report()
+        recording when it failed; ``whole_run``: the factor over the whole run."""
+        r = self.report(whole_run)
         v = r.values
         line = (f"[{name}] t_sim {float(v['sim_time_s']):10.3f} s  factor "
                 f"{float(v['realtime_factor_achieved']):6.2f}x (target "

@@ -37,6 +37,7 @@ class Param:
     choices: tuple[str, ...] = ()
     live: bool = False
     why: str = ""  # the reason for the range, appended to range errors
+    aliases: tuple[str, ...] = ()  # other names users give it (z1, n1): "Did you mean"
 
     def range_text(self) -> str:
         """The allowed range in interval notation, e.g. ``(1, 2)`` or ``[0, 1.154) um``."""

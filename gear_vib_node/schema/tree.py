@@ -51,11 +51,16 @@ def parse_assignment(text: str) -> tuple[str, str]:
     return key.strip(), value.strip()
 
 
-def suggest(key: str, keys: Iterable[str]) -> str:
-    """A ' Did you mean ...?' hint with the closest of ``keys``, or ''."""
+def suggest(key: str, keys: Iterable[str], aliases: Mapping[str, str] | None = None) -> str:
+    """A ' Did you mean ...?' hint with the closest of ``keys``, or ''. ``aliases``
+    (another name -> key) suggests by meaning: ``gear.z1`` -> ``gear.teeth_pinion``."""
     if not isinstance(key, str) or len(key) > 200:  # no key is that long; nothing is close
         return ""
     keys = list(keys)
+    leaf = key.rsplit(".", 1)[-1].lower()
+    meant = [aliases[n] for n in (key.lower(), leaf) if aliases and n in aliases]
+    if meant:
+        return f" Did you mean: {meant[0]}?"
     close = difflib.get_close_matches(key, keys, n=3, cutoff=0.5)
     if not close:
         leaf = key.rsplit(".", 1)[-1]

@@ -42,10 +42,11 @@ class _BoundedLoader(yaml.SafeLoader):
     """SafeLoader without anchors and aliases, with a depth limit, duplicate-key detection
     and bounded numbers."""
 
-    def __init__(self, stream: str):
+    def __init__(self, stream: str, max_nodes: int = MAX_NODES):
         super().__init__(stream)
         self._depth = 0
         self._nodes = 0
+        self._max_nodes = max_nodes
 
     def compose_node(self, parent, index):
         event = self.peek_event()
@@ -59,8 +60,9 @@ class _BoundedLoader(yaml.SafeLoader):
         self._nodes += 1
         if self._depth > MAX_DEPTH:
             raise _Refused(f"nesting deeper than {MAX_DEPTH} levels", event.start_mark)
-        if self._nodes > MAX_NODES:
-            raise _Refused(f"more than {MAX_NODES} values", event.start_mark)
+        if self._nodes > self._max_nodes:
+            raise _Refused(f"more than {self._max_nodes} values (the limit of this kind of "
+                           "file)", event.start_mark)
         try:
             return super().compose_node(parent, index)
         finally:
@@ -122,9 +124,11 @@ def read_text(path: str | Path, what: str = "parameter file") -> str:
                          f"offset {exc.start}); allowed: YAML in UTF-8") from exc
 
 
-def parse(text: str, source: str) -> Any:
-    """YAML text -> Python data with the bounds of this module; ParamError on any problem."""
-    loader = _BoundedLoader(text)
+def parse(text: str, source: str, max_nodes: int = MAX_NODES) -> Any:
+    """YAML text -> Python data with the bounds of this module; ParamError on any problem.
+    ``max_nodes``: the values a file of this kind may hold (a scenario's steps need more
+    than a parameter file)."""
+    loader = _BoundedLoader(text, max_nodes)
     try:
         return loader.get_single_data()
     except yaml.YAMLError as exc:

@@ -6,6 +6,8 @@ users copy them from drawings; the model converts once (model/geometry.py)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from gear_vib_node.schema.param import Param
 
 PHYSICS: tuple[Param, ...] = (  # the pair and its operating point
@@ -174,3 +176,21 @@ SWITCHES: tuple[Param, ...] = (  # what the model includes, and the solver
           "Give up on steady state after this much simulated time.", lo=0.0, hi=600.0,
           lo_open=True),
 )
+
+
+# other names for keys, as papers and gear tables write them: "Did you mean" offers the key
+ALIASES = {
+    "operating.speed_rpm": ("n1", "rpm", "speed", "pinion_speed_rpm"),
+    "operating.pinion_torque": ("t1", "torque", "input_torque"),
+    "gear.teeth_pinion": ("z1", "pinion_teeth", "teeth1"),
+    "gear.teeth_gear": ("z2", "gear_teeth", "teeth2"),
+    "gear.module_mm": ("mn", "module", "normal_module_mm"),
+    "gear.helix_angle_deg": ("beta", "helix_angle"),
+    "gear.pressure_angle_deg": ("alpha", "alpha_n", "pressure_angle"),
+    "gear.face_width_mm": ("width", "face_width"),
+    "surface.ra_um": ("ra", "roughness"),
+    "surface.fractal_dimension": ("fractal_d",),
+    "mass.pinion_kg": ("m1",),
+    "mass.gear_kg": ("m2",),
+}
+PHYSICS = tuple(replace(p, aliases=ALIASES.get(p.key, ())) for p in PHYSICS)
