@@ -241,16 +241,18 @@ sim = Simulation(params)
 messages = StreamMessages(params)
 warm_up(sim)
 before = compiled()
-messages.chunk(sim.run_samples(params.samples_per_chunk))
+for _ in range(8):  # the first spectrum comes once its window is full (chunk 4)
+    messages.chunk(sim.run_samples(params.samples_per_chunk))
 after = compiled()
 print(sorted(k for k in after if after[k] != before.get(k, 0)))
 """
 
 
 def test_warm_up_leaves_nothing_to_compile_in_the_first_chunk():
-    """Every compiled kernel the stream's first chunk calls (the solver, the sensor
-    chain, the summary) is compiled or loaded by warm_up, before the stream starts: the
-    first chunk does not stop to compile (a cold cache after install made 15 overruns)."""
+    """Every compiled kernel the stream's first chunks call (the solver, the sensor
+    chain, the summary, the spectrum) is compiled or loaded by warm_up, before the stream
+    starts: no chunk stops to compile (a cold cache after install made 15 overruns, and
+    the spectrum's kernels, compiled at the first spectrum, 23 on a cold make run)."""
     out = subprocess.run([sys.executable, "-c", WARM_CODE], capture_output=True, text=True,
                          timeout=600, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]", out.stdout

@@ -91,10 +91,11 @@ def freeze_startup_objects() -> int:
 
 
 def warm_up(sim: Simulation) -> None:
-    """Compile the solver, the messages' gather, the sensor chain and the summary's
-    statistics (or load them from numba's cache) on throw-away copies, so that the first
-    chunk of the stream costs what every later one does."""
+    """Compile the solver, the messages' gather, the sensor chain, the summary's
+    statistics and the spectrum (or load them from numba's cache) on throw-away copies, so
+    that no chunk of the stream costs more than every later one does."""
     from gear_vib_node.contract.topics import column_indices, sample_topics
+    from gear_vib_node.dsp.spectra import spectrum_rows
     from gear_vib_node.dsp.statistics import summary_rows
     from gear_vib_node.runtime.pipeline import sample_bytes
 
@@ -102,6 +103,7 @@ def warm_up(sim: Simulation) -> None:
     sample_bytes(spec, sim.fork().run_samples(2), column_indices(spec))
     SensorChain.warm_up(sim.params)
     summary_rows(np.zeros((2, 2)))  # a float64 table and intp columns, as the stream
+    spectrum_rows(np.zeros((2, 8)), 0, 1.0)  # channel-major float64 rows, as the buffer
 
 
 class GearVibNode(Node):
