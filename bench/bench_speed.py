@@ -62,9 +62,16 @@ OFFLINE_MIN_CHUNKS = 10  # an offline window's chunks: its pipeline must fill an
 # a worker: builds the case, warms up, says "ready", then times ``n`` chunks per line read
 WORKER_CODE = r"""
 OFFLINE_MIN_CHUNKS = %d
-import json, os, sys, tempfile, time
-from gear_vib_node.config.params import Params
-from gear_vib_node.numerics.simulation import Simulation
+import importlib, json, os, sys, tempfile, time
+def need(name, *modules):  # from the first module that has it: the layout moved (issue 36)
+    for m in modules:
+        try:
+            return getattr(importlib.import_module("gear_vib_node." + m), name)
+        except ImportError:
+            continue
+    raise ImportError(f"{name}: in none of {modules}")
+Params = need("Params", "config.params", "params")
+Simulation = need("Simulation", "numerics.simulation", "simulation")
 over = json.loads(sys.argv[1])
 chain_on = over.pop("__chain__", False)
 mcap_on = over.pop("__mcap__", False)
@@ -73,7 +80,7 @@ params = Params.resolve(overrides=over)
 sim = Simulation(params)
 chain = None
 if chain_on:
-    from gear_vib_node.measurement.chain import SensorChain
+    SensorChain = need("SensorChain", "measurement.chain")
     chain = SensorChain.of(params)
 def shm_file():  # a new file in /dev/shm (RAM: no disk in the timing)
     fd, path = tempfile.mkstemp(prefix="gear_vib_bench_", suffix=".mcap", dir="/dev/shm")
@@ -81,9 +88,9 @@ def shm_file():  # a new file in /dev/shm (RAM: no disk in the timing)
     return path
 outlet = stats = None
 if mcap_on:  # one file for the worker's life: 12 MB per simulated second
-    from gear_vib_node.runtime.offline import ChannelStats
-    from gear_vib_node.runtime.outlets import McapOutlet
-    from gear_vib_node.config.runmeta import RunMeta
+    ChannelStats = need("ChannelStats", "runtime.offline", "offline")
+    McapOutlet = need("McapOutlet", "runtime.outlets", "outlets")
+    RunMeta = need("RunMeta", "config.runmeta", "runmeta")
     outlet, stats = McapOutlet(shm_file(), params), ChannelStats()
     outlet.open(RunMeta.of(params))
 per = params.samples_per_chunk
@@ -97,8 +104,8 @@ def step():
 for _ in range(3):  # warm-up: kernels loaded, the first chunks' transient out of the way
     step()
 def offline(n):  # `gear-vib simulate --out x.mcap` of n chunks, from the equilibrium
-    from gear_vib_node.runtime.offline import run_offline
-    from gear_vib_node.runtime.outlets import McapOutlet
+    run_offline = need("run_offline", "runtime.offline", "offline")
+    McapOutlet = need("McapOutlet", "runtime.outlets", "outlets")
     path = shm_file()
     try:
         run = run_offline(params, n * per / sim.fs, [McapOutlet(path, params)])
