@@ -214,3 +214,17 @@ def test_the_readme_tiny_dataset_runs(tmp_path):
     assert [r["status"] for r in rows] == ["done"] * 4
     assert sorted(r["fault"] for r in rows) == ["crack", "crack", "healthy", "healthy"]
     assert {r["speed_rpm"] for r in rows} == {"800.0", "1200.0"}
+
+
+def test_every_module_path_the_docs_name_exists():
+    """A module named in the docs (``model/pe_tables.py``, ``bench/bench_node.py``) is in
+    the package or the repository: a move updates the pages that point at it."""
+    import re
+
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    missing = []
+    for page in pages:
+        for path in set(re.findall(r"`([a-z_]+(?:/[a-z_0-9]+)*/[a-z_0-9]+\.py)", page.read_text())):
+            if not ((ROOT / "gear_vib_node" / path).exists() or (ROOT / path).exists()):
+                missing.append(f"{page.name}: {path}")
+    assert not missing, missing
