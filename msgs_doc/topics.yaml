@@ -101,7 +101,8 @@ topics:
     rate: one message per chunk, a row at its start and one at each change within it
     channels: [t, speed_rpm, pinion_torque, ra_um, crack_depth_mm, spall_depth_um,
                spall_length_mm, spall_width, pitting_area, pitting_depth_um, tip_loss_mm,
-               missing_tooth, wear_depth_um, pinion_eccentricity_um, gear_eccentricity_um]
+               missing_tooth, wear_depth_um, pinion_eccentricity_um, gear_eccentricity_um,
+               pinion_unbalance_g_mm, gear_unbalance_g_mm]
     description: >-
       The ground truth of each chunk: the operating point, the roughness and every live
       fault parameter (each severity and what may change with it) in force while it was

@@ -104,8 +104,9 @@ def test_every_fault_key_runs_at_the_ends_of_its_range(key, value):
     over = {**PE, key: value}
     if kind in SEVERITY and SEVERITY[kind][0] != key:
         over[SEVERITY[kind][0]] = SEVERITY[kind][1]
-    if kind in ("pinion", "gear") and "phase" in key:
-        over[key.replace("_phase_deg", "_um")] = 20.0
+    if kind in ("pinion", "gear") and "phase" in key:  # run-out's and unbalance's phases
+        severity = key.replace("_phase_deg", "_um" if "eccentricity" in key else "_g_mm")
+        over[severity] = 20.0
     if kind == "tip" or kind == "missing":
         over["fault.breakage_tooth"] = 3
     try:
@@ -114,7 +115,8 @@ def test_every_fault_key_runs_at_the_ends_of_its_range(key, value):
     except ParamError as exc:
         assert key in str(exc) and "\n" not in str(exc)
         assert key in ("fault.crack_depth_mm", "fault.pinion_eccentricity_um",
-                       "fault.gear_eccentricity_um", "fault.crack_tooth", "fault.spall_tooth",
+                       "fault.gear_eccentricity_um", "fault.pinion_unbalance_g_mm",
+                       "fault.gear_unbalance_g_mm", "fault.crack_tooth", "fault.spall_tooth",
                        "fault.pitting_tooth", "fault.breakage_tooth", "fault.pitting_teeth")
         return
     chunk = Simulation(params).run_samples(300)

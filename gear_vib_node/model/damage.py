@@ -126,6 +126,18 @@ class PitchOffset:
 
 
 @dataclass(frozen=True)
+class RotatingForce:
+    """A force on ``body``'s centre that turns with it, from a mass off its axis: the
+    unbalance ``mass_radius`` (kg m, the mass times its radius) at ``angle`` (rad) from the
+    body's tooth 0. At angular speed w and acceleration a it pulls with U w^2 along that
+    direction and U a across it (the body's own turning sense)."""
+
+    body: str
+    mass_radius: float
+    angle: float
+
+
+@dataclass(frozen=True)
 class Flank:
     """One gear's flanks as the tables see them: its tooth, the roll distances (m) its
     compliances and flank maps are tabulated at, its active profile [lo, hi] (roll

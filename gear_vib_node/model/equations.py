@@ -320,11 +320,16 @@ def rhs(t, y, m, ws, dydt, aux, channels):
     g = p[P.G]
     for i in range(7):
         dydt[i] = y[7 + i]
-    dydt[7] = (qx - kxy * y[0] - p[P.CXY1] * y[7]) * m1
-    dydt[8] = (qy - kxy * y[1] - p[P.CXY1] * y[8]) * m1 - g
+    # the gear's share of the mesh forces, and the bodies' rotating forces (unbalance)
+    qx1, qy1, qx2, qy2 = qx, qy, -qx, -qy
+    if p[P.UNB] > 0.5:
+        ux1, uy1, ux2, uy2 = rotating_forces(th1, om1, al1, u2, om2, p)
+        qx1, qy1, qx2, qy2 = qx + ux1, qy + uy1, ux2 - qx, uy2 - qy
+    dydt[7] = (qx1 - kxy * y[0] - p[P.CXY1] * y[7]) * m1
+    dydt[8] = (qy1 - kxy * y[1] - p[P.CXY1] * y[8]) * m1 - g
     dydt[9] = (qz - kz * y[2] - p[P.CZ1] * y[9]) * m1
-    dydt[10] = (-qx - kxy * y[3] - p[P.CXY2] * y[10]) * m2
-    dydt[11] = (-qy - kxy * y[4] - p[P.CXY2] * y[11]) * m2 - g
+    dydt[10] = (qx2 - kxy * y[3] - p[P.CXY2] * y[10]) * m2
+    dydt[11] = (qy2 - kxy * y[4] - p[P.CXY2] * y[11]) * m2 - g
     dydt[12] = (-qz - kz * y[5] - p[P.CZ2] * y[12]) * m2
     dydt[13] = q2 * p[P.INV_MEQ]
     if not channels:
@@ -378,6 +383,28 @@ def pitch_offset(th1, om1, u2, v2, p):
     ovx = -e1 * om1 * np.sin(a1) - e2 * om2 * np.sin(a2)
     ovy = e1 * om1 * np.cos(a1) + e2 * om2 * np.cos(a2)
     return ox, oy, ovx, ovy
+
+
+@kernel(inline=True)
+def rotating_forces(th1, om1, al1, u2, om2, p):
+    """(fx1, fy1, fx2, fy2) (N): the rotating forces (model/damage.RotatingForce) on the
+    pinion's and the gear's centres. The pinion's mass turns with it, counter-clockwise
+    from its tooth 0 at psi1; the gear's with the gear, clockwise (angle theta2 = theta1
+    Z1/Z2 + u2/R2b) from its tooth 0 at psi2. The mass's position e(a) = (cos a, sin a)
+    from the centre: the shaft's centre, the body's less U/M e, moves by M x'' = F - U e'',
+    so the force on it is U a'^2 e - U a'' e_perp, e_perp = (-sin a, cos a): U w^2
+    outwards and, while the body speeds up, U alpha against its turning. The gear's
+    alpha is the nominal one (its vibration's is a step behind, and a part in 10^4 of
+    U w^2 at the Table 2 pair's speeds)."""
+    a1 = th1 + p[P.PSI1]
+    th2 = th1 * p[P.RATIO] + u2 * p[P.INV_R2B]
+    a2 = p[P.PSI2] - th2
+    c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
+    r1, t1 = p[P.U1] * om1 * om1, p[P.U1] * al1
+    al2 = al1 * p[P.RATIO]
+    r2, t2 = p[P.U2] * om2 * om2, p[P.U2] * al2
+    # the pinion: a' = w1, a'' = alpha1; the gear turns clockwise: a' = -w2, a'' = -alpha2
+    return (r1 * c1 + t1 * s1, r1 * s1 - t1 * c1, r2 * c2 - t2 * s2, r2 * s2 + t2 * c2)
 
 
 @kernel(inline=True)

@@ -175,6 +175,8 @@ def pack(params: Values, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     p[P.MEANK] = 1.0 if params["mesh.stiffness_model"] == "mean" else 0.0
     p[P.E1], p[P.PHI1], p[P.E2], p[P.PHI2] = _pitch_offsets(params)
     p[P.ECC] = 1.0 if p[P.E1] > 0.0 or p[P.E2] > 0.0 else 0.0
+    p[P.U1], p[P.PSI1], p[P.U2], p[P.PSI2] = _rotating_forces(params)
+    p[P.UNB] = 1.0 if p[P.U1] > 0.0 or p[P.U2] > 0.0 else 0.0
     fractal = fractal_waves(params["surface.fractal_dimension"],
                             params["surface.fractal_gamma"], params["surface.fractal_ns"],
                             params["surface.fractal_n_low"], params["surface.fractal_n_high"])
@@ -204,6 +206,17 @@ def _pitch_offsets(params: Values) -> tuple[float, float, float, float]:
     for body in GEARS:
         off = offsets.get(body)
         out += [off.distance, off.angle] if off is not None else [0.0, 0.0]
+    return out[0], out[1], out[2], out[3]
+
+
+def _rotating_forces(params: Values) -> tuple[float, float, float, float]:
+    """(U1 kg m, psi1 rad, U2 kg m, psi2 rad): the pinion's and the gear's rotating
+    forces (model/damage.RotatingForce)."""
+    forces = faults.rotating_forces(params)
+    out: list[float] = []
+    for body in GEARS:
+        f = forces.get(body)
+        out += [f.mass_radius, f.angle] if f is not None else [0.0, 0.0]
     return out[0], out[1], out[2], out[3]
 
 

@@ -18,14 +18,23 @@ from gear_vib_node.model.damage import (
     Flank,
     FlankDeviation,
     PitchOffset,
+    RotatingForce,
     ToothChange,
 )
-from gear_vib_node.model.faults import breakage, crack, pitting, runout, spall, wear
+from gear_vib_node.model.faults import (
+    breakage,
+    crack,
+    pitting,
+    runout,
+    spall,
+    unbalance,
+    wear,
+)
 from gear_vib_node.model.faults.kind import FaultKind, Values
 from gear_vib_node.schema.param import Param
 
 KINDS: tuple[FaultKind, ...] = (crack.KIND, spall.KIND, pitting.KIND, breakage.KIND,
-                                wear.KIND, runout.KIND)
+                                wear.KIND, runout.KIND, unbalance.KIND)
 TOOTH_KINDS = tuple(k for k in KINDS if k.tooth_fault)
 HEALTHY_LABEL = "healthy"  # the dataset's fault label without a fault
 
@@ -113,6 +122,18 @@ def pitch_offsets(params: Values) -> dict[str, PitchOffset]:
             if offset.body in out:
                 raise ValueError(f"{kind.name}: a second pitch offset of the {offset.body}")
             out[offset.body] = offset
+    return out
+
+
+def rotating_forces(params: Values) -> dict[str, RotatingForce]:
+    """The rotating force on each body that has one; two kinds may not push the same
+    body (their forces would need adding as vectors)."""
+    out: dict[str, RotatingForce] = {}
+    for kind in KINDS:
+        for force in kind.rotating_forces(params):
+            if force.body in out:
+                raise ValueError(f"{kind.name}: a second rotating force on the {force.body}")
+            out[force.body] = force
     return out
 
 

@@ -26,7 +26,14 @@ from typing import Any
 import numpy as np
 
 from gear_vib_node.errors import ParamError
-from gear_vib_node.model.damage import GEARS, Flank, FlankDeviation, PitchOffset, ToothChange
+from gear_vib_node.model.damage import (
+    GEARS,
+    Flank,
+    FlankDeviation,
+    PitchOffset,
+    RotatingForce,
+    ToothChange,
+)
 from gear_vib_node.schema.param import Param
 
 Values = Mapping[str, Any]  # a parameter set: dotted key -> value
@@ -84,6 +91,10 @@ class FaultKind:
 
     def pitch_offsets(self, params: Values) -> list[PitchOffset]:
         """The pitch circles it moves off their shafts."""
+        return []
+
+    def rotating_forces(self, params: Values) -> list[RotatingForce]:
+        """The forces it puts on the bodies' centres, turning with them."""
         return []
 
 
