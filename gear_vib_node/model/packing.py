@@ -199,25 +199,25 @@ def _fractal_table_for(counts: tuple, amps: tuple) -> np.ndarray:
     return fractal_table(np.array(counts), np.array(amps))  # shared: the kernels only read
 
 
-def _pitch_offsets(params: Values) -> tuple[float, float, float, float]:
-    """(e1 m, phi1 rad, e2 m, phi2 rad): the pinion's and the gear's pitch offsets."""
-    offsets = faults.pitch_offsets(params)
+def _per_gear(effects: Mapping[str, Any], fields: tuple[str, str]
+              ) -> tuple[float, float, float, float]:
+    """The two ``fields`` of the pinion's and the gear's effect (zeros without one)."""
     out: list[float] = []
     for body in GEARS:
-        off = offsets.get(body)
-        out += [off.distance, off.angle] if off is not None else [0.0, 0.0]
+        e = effects.get(body)
+        out += [getattr(e, f) for f in fields] if e is not None else [0.0, 0.0]
     return out[0], out[1], out[2], out[3]
+
+
+def _pitch_offsets(params: Values) -> tuple[float, float, float, float]:
+    """(e1 m, phi1 rad, e2 m, phi2 rad): the pinion's and the gear's pitch offsets."""
+    return _per_gear(faults.pitch_offsets(params), ("distance", "angle"))
 
 
 def _rotating_forces(params: Values) -> tuple[float, float, float, float]:
     """(U1 kg m, psi1 rad, U2 kg m, psi2 rad): the pinion's and the gear's rotating
     forces (model/damage.RotatingForce)."""
-    forces = faults.rotating_forces(params)
-    out: list[float] = []
-    for body in GEARS:
-        f = forces.get(body)
-        out += [f.mass_radius, f.angle] if f is not None else [0.0, 0.0]
-    return out[0], out[1], out[2], out[3]
+    return _per_gear(faults.rotating_forces(params), ("mass_radius", "angle"))
 
 
 _TABLE_KEYS = ("gear.", "material.", "mesh.face_slices")  # and the tooth faults' keys

@@ -114,26 +114,25 @@ def tooth_effects(params: Values, flanks: Mapping[str, Flank]
 
 
 def pitch_offsets(params: Values) -> dict[str, PitchOffset]:
-    """The pitch-circle offset of each body that has one; two kinds may not move the
-    same body (their offsets would need adding as vectors)."""
-    out: dict[str, PitchOffset] = {}
-    for kind in KINDS:
-        for offset in kind.pitch_offsets(params):
-            if offset.body in out:
-                raise ValueError(f"{kind.name}: a second pitch offset of the {offset.body}")
-            out[offset.body] = offset
-    return out
+    """The pitch-circle offset of each body that has one."""
+    return _per_body(params, "pitch_offsets", "pitch offset of")
 
 
 def rotating_forces(params: Values) -> dict[str, RotatingForce]:
-    """The rotating force on each body that has one; two kinds may not push the same
-    body (their forces would need adding as vectors)."""
-    out: dict[str, RotatingForce] = {}
+    """The rotating force on each body that has one."""
+    return _per_body(params, "rotating_forces", "rotating force on")
+
+
+def _per_body(params: Values, effect: str, what: str) -> dict[str, Any]:
+    """Every kind's ``effect`` (a method giving effects with a ``body``), by body; two
+    kinds may not act on the same body that way (their effects would need adding as
+    vectors)."""
+    out: dict[str, Any] = {}
     for kind in KINDS:
-        for force in kind.rotating_forces(params):
-            if force.body in out:
-                raise ValueError(f"{kind.name}: a second rotating force on the {force.body}")
-            out[force.body] = force
+        for item in getattr(kind, effect)(params):
+            if item.body in out:
+                raise ValueError(f"{kind.name}: a second {what} the {item.body}")
+            out[item.body] = item
     return out
 
 
