@@ -103,3 +103,26 @@ def test_the_label_and_the_condition_carry_it():
     params = Params.resolve(overrides={"fault.gear_unbalance_g_mm": 50.0})
     assert faults.label(params) == "unbalance"
     assert CONDITION_KEYS["gear_unbalance_g_mm"] == "fault.gear_unbalance_g_mm"
+
+
+def test_a_speed_up_pulls_back_against_the_turning():
+    """While the pinion speeds up, the mass lags: the force gains -U alpha e_perp
+    (e_perp = (-sin a, cos a)), the Jeffcott rotor's U (w^2 cos a + alpha sin a, w^2 sin a
+    - alpha cos a) of the run-up through a critical speed (Ishida & Yamamoto, Linear and
+    Nonlinear Rotordynamics, 2012, sec. 3.4)."""
+    from gear_vib_node.model.equations import pinion_motion
+
+    over = {"model.friction": False, "model.fractal": False,
+            "operating.speed_fluctuation_amplitudes": [0.2],
+            "operating.speed_fluctuation_hz": 40.0}
+    base = Params.resolve(overrides=over)
+    faulty = base.updated({"fault.pinion_unbalance_g_mm": U_G_MM})
+    y = np.zeros(N_STATE)
+    t = 0.0031  # within the first fluctuation period: the pinion accelerates hard
+    th1, w, alpha = pinion_motion(t, pack(base))
+    assert abs(alpha) > 0.1 * w * w  # the alpha term is a good part of the force
+    diff = _accelerations(faulty, t, y) - _accelerations(base, t, y)
+    u, mass = U_G_MM * 1e-6, pack(base).p[P.M1]
+    expect = u / mass * np.array([w * w * math.cos(th1) + alpha * math.sin(th1),
+                                  w * w * math.sin(th1) - alpha * math.cos(th1)])
+    assert np.allclose(diff[[7, 8]], expect, rtol=1e-9, atol=0.0)
