@@ -108,8 +108,8 @@ def test_the_label_and_the_condition_carry_it():
 def test_a_speed_up_pulls_back_against_the_turning():
     """While the pinion speeds up, the mass lags: the force gains -U alpha e_perp
     (e_perp = (-sin a, cos a)), the Jeffcott rotor's U (w^2 cos a + alpha sin a, w^2 sin a
-    - alpha cos a) of the run-up through a critical speed (Ishida & Yamamoto, Linear and
-    Nonlinear Rotordynamics, 2012, sec. 3.4)."""
+    - alpha cos a) of the run-up through a critical speed (as in Ishida & Yamamoto, Linear
+    and Nonlinear Rotordynamics)."""
     from gear_vib_node.model.equations import pinion_motion
 
     over = {"model.friction": False, "model.fractal": False,
