@@ -228,3 +228,16 @@ def test_every_module_path_the_docs_name_exists():
             if not ((ROOT / "gear_vib_node" / path).exists() or (ROOT / path).exists()):
                 missing.append(f"{page.name}: {path}")
     assert not missing, missing
+
+
+def test_the_readme_python_runs_or_compiles():
+    """Every Python block of the README compiles; the loading one runs on a recording."""
+    import re
+
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+    assert len(blocks) >= 2
+    for block in blocks:
+        compile(block, "README.md", "exec")
+    loading = next(b for b in blocks if "recording import load" in b)
+    pytest.importorskip("mcap")
+    exec(loading.replace('"run.mcap"', repr(str(ROOT / "recordings" / "healthy.mcap"))), {})
