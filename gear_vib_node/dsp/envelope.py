@@ -1,0 +1,120 @@
+"""Envelope analysis for bearing diagnostics: the kurtogram that finds the band where the
+impulses of a defect ring, and the squared-envelope spectrum of that band, whose lines
+sit at the defect's passing frequency.
+
+The kurtogram follows Antoni (2007, "Fast computation of the kurtogram for the detection
+of transient faults", MSSP 21): the band [0, fs/2] is cut at level k into 2^k bands, and
+between two levels into 3 * 2^(k-1) more (the "1/3-binary" tree), and each band's
+spectral kurtosis, K = <|c|^4> / <|c|^2>^2 - 2 of its complex envelope c, says how
+impulsive the signal is there (0 for Gaussian noise, -1 for a steady tone). Antoni computes
+the envelopes with a tree of quasi-analytic filters and decimation; here each band's
+envelope comes from the signal's FFT, kept over the band and shifted to 0 Hz (an ideal
+band-pass), which gives the same grid of bands at the cost of one inverse FFT per band.
+
+The squared-envelope spectrum (Randall & Antoni 2011, "Rolling element bearing
+diagnostics: a tutorial", MSSP 25) is the spectrum of |c|^2, its mean removed; its lines
+are reported in dB over the spectrum's floor (its median near the line).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+MAX_LEVEL = 8  # 2^8 = 256 bands at the finest level: 100 Hz wide at 51.2 kHz
+FLOOR_BINS = 50  # bins either side of a line whose median is its floor
+
+
+@dataclass(frozen=True)
+class Band:
+    """A band of the kurtogram: its level (a half for the 1/3 levels), its edges (Hz)
+    and its spectral kurtosis."""
+
+    level: float
+    lo_hz: float
+    hi_hz: float
+    kurtosis: float
+
+    @property
+    def centre_hz(self) -> float:
+        return 0.5 * (self.lo_hz + self.hi_hz)
+
+
+def band_envelope(x: np.ndarray, fs: float, lo_hz: float, hi_hz: float) -> np.ndarray:
+    """The complex envelope of ``x`` (sampled at ``fs`` Hz) in the band [lo, hi] Hz: the
+    positive frequencies of the band, shifted to 0 Hz, back in time."""
+    n = x.size
+    spec = np.fft.fft(np.asarray(x, dtype=float))
+    f = np.fft.fftfreq(n, 1.0 / fs)
+    keep = (f >= lo_hz) & (f < hi_hz)
+    if not keep.any():
+        raise ValueError(f"band [{lo_hz:g}, {hi_hz:g}] Hz holds no bin of {n} samples at "
+                         f"{fs:g} Hz")
+    analytic = np.zeros(n, dtype=complex)
+    analytic[keep] = 2.0 * spec[keep]
+    t = np.arange(n) / fs
+    return np.fft.ifft(analytic) * np.exp(-2j * np.pi * lo_hz * t)
+
+
+def spectral_kurtosis(c: np.ndarray) -> float:
+    """K = <|c|^4> / <|c|^2>^2 - 2 of a complex envelope: 0 for Gaussian noise, larger
+    for impulses."""
+    p = np.abs(c) ** 2
+    mean = p.mean()
+    return float((p * p).mean() / (mean * mean) - 2.0) if mean > 0.0 else 0.0
+
+
+def kurtogram_bands(fs: float, levels: int) -> list[tuple[float, float, float]]:
+    """(level, lo Hz, hi Hz) of every band of the 1/3-binary tree down to ``levels``."""
+    if not 1 <= levels <= MAX_LEVEL:
+        raise ValueError(f"levels: {levels}; allowed 1 .. {MAX_LEVEL}")
+    nyquist = 0.5 * fs
+    out = []
+    for k in range(levels + 1):
+        for count, level in ((2**k, float(k)), (3 * 2 ** (k - 1), k + np.log2(3) - 1)):
+            if level != k and not 1 <= k < levels:
+                continue  # the 1/3 levels lie between 1 and 2, ..., levels - 1 and levels
+            width = nyquist / count
+            out += [(level, i * width, (i + 1) * width) for i in range(count)]
+    return out
+
+
+def kurtogram(x: np.ndarray, fs: float, levels: int = 6) -> list[Band]:
+    """The spectral kurtosis of every band of the 1/3-binary tree."""
+    x = np.asarray(x, dtype=float)
+    if x.size < 64 or not np.all(np.isfinite(x)):
+        raise ValueError(f"{x.size} samples; allowed at least 64 finite samples")
+    x = x - x.mean()
+    return [Band(level, lo, hi, spectral_kurtosis(band_envelope(x, fs, lo, hi)))
+            for level, lo, hi in kurtogram_bands(fs, levels)]
+
+
+def best_band(x: np.ndarray, fs: float, levels: int = 6) -> Band:
+    """The band of largest spectral kurtosis (where a defect's impulses ring)."""
+    return max(kurtogram(x, fs, levels), key=lambda b: b.kurtosis)
+
+
+def squared_envelope_spectrum(x: np.ndarray, fs: float, band: Band
+                              ) -> tuple[np.ndarray, np.ndarray]:
+    """(frequencies Hz, amplitudes) of the squared envelope of ``x`` in ``band``, its
+    mean removed (amplitudes in the signal's unit squared)."""
+    p = np.abs(band_envelope(np.asarray(x, dtype=float) - np.mean(x), fs, band.lo_hz,
+                             band.hi_hz)) ** 2
+    p -= p.mean()
+    amp = np.abs(np.fft.rfft(p)) * 2.0 / p.size
+    return np.fft.rfftfreq(p.size, 1.0 / fs), amp
+
+
+def line_db(freq: np.ndarray, amp: np.ndarray, at_hz: float, tolerance: float = 0.015
+            ) -> tuple[float, float]:
+    """(dB over the floor, frequency Hz) of the largest bin within ``tolerance``
+    (relative) of ``at_hz``; the floor is the median of the FLOOR_BINS bins either side."""
+    near = np.flatnonzero(np.abs(freq - at_hz) <= tolerance * at_hz)
+    if near.size == 0:
+        raise ValueError(f"{at_hz:g} Hz: outside the spectrum (0 .. {freq[-1]:g} Hz)")
+    peak = near[np.argmax(amp[near])]
+    lo, hi = max(1, peak - FLOOR_BINS), min(amp.size, peak + FLOOR_BINS + 1)
+    around = np.r_[amp[lo:near[0]], amp[near[-1] + 1:hi]]
+    floor = float(np.median(around)) if around.size else float(np.median(amp[1:]))
+    return 20.0 * np.log10(amp[peak] / floor) if floor > 0 else np.inf, float(freq[peak])
