@@ -20,6 +20,7 @@ import sysconfig
 import venv
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -84,7 +85,13 @@ def test_the_base_install_runs_npz_and_names_missing_extras(installed, tmp_path)
     assert second.returncode == 0, second.stderr
     assert "data loaded from" in second.stdout, "the kernels did not come from the cache"
     assert "data saved to" not in second.stdout, "the second run compiled kernels again"
-    assert (tmp_path / "a.npz").stat().st_size > 0 and (tmp_path / "b.npz").exists()
+    # a kernel compiled in this process and the same kernel loaded from the cache agree
+    # to the last bit, or sweep and dataset workers would disagree with each other
+    fresh, cached = (np.load(tmp_path / name) for name in ("a.npz", "b.npz"))
+    arrays = set(fresh.files) - {"start_time_ns"}  # the runs started at different times
+    assert arrays == set(cached.files) - {"start_time_ns"} and "dte_loa" in arrays
+    for name in sorted(arrays):
+        assert fresh[name].tobytes() == cached[name].tobytes(), name
     _one_line_hint(_run([str(gear_vib), "plot", "a.npz", "--out", "f"], cwd=tmp_path), "plot")
 
 

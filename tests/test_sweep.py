@@ -126,16 +126,6 @@ def test_bad_sweep_input(tmp_path, args, match):
     assert not (tmp_path / "x.csv").exists()
 
 
-def test_fresh_and_cached_kernels_give_the_same_bits(tmp_path):
-    """A kernel compiled in this process and the same kernel loaded from numba's cache
-    must agree to the last bit, or sweep workers disagree with each other."""
-    import os
-
-    code = ("import hashlib; from gear_vib_node.config.params import Params; "
-            "from gear_vib_node.numerics.simulation import Simulation; "
-            "c = Simulation(Params.resolve()).run_for(0.02); "
-            "print(hashlib.sha1(c.values.tobytes()).hexdigest())")
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-    runs = [subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
-                           text=True, timeout=300, check=True).stdout for _ in range(2)]
-    assert runs[0] == runs[1]  # the first compiles, the second loads the cache
+# that a kernel compiled fresh and the same kernel loaded from numba's cache give the same
+# bits (or sweep workers disagree) is tests/test_install.py's: its first run compiles, its
+# second loads, and the two files' arrays must match
