@@ -21,15 +21,10 @@ import numpy as np
 from gear_vib_node.config.params import Params
 from gear_vib_node.model import faults
 from gear_vib_node.model.geometry import geometry_of
-from gear_vib_node.model.packing import (
-    iso_mean_stiffness,
-    mean_mesh_stiffness,
-    nominal_mesh_force,
-    pack,
-)
+from gear_vib_node.model.packing import iso_mean_stiffness, mean_mesh_stiffness, pack
 from gear_vib_node.model.pair import pair_geometry
 from gear_vib_node.model.pe_tables import NO_PAIR, has_flank_gaps, mesh_stiffness_curve
-from gear_vib_node.model.slots import P
+from gear_vib_node.model.slots import P, nominal_mesh_force
 from gear_vib_node.model.stiffness import MAX_LINES, contact_lines
 from gear_vib_node.model.tooth import hertz_stiffness
 

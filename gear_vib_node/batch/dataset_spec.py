@@ -157,7 +157,7 @@ class DatasetSpec:
     @classmethod
     def of(cls, raw: dict, source: Path) -> DatasetSpec:
         """A spec from its mapping; paths in it are relative to ``source``'s folder."""
-        from gear_vib_node.config.rules import _check_record_topics
+        from gear_vib_node.config.rules import check_record_topics
         from gear_vib_node.config.runmeta import parse_start_time
         from gear_vib_node.runtime.resources import check_duration
 
@@ -196,7 +196,7 @@ class DatasetSpec:
             raise spec_error("start_time", str(exc)) from exc
         topics = tuple(_as_list(raw.get("topics", []), "topics"))
         try:
-            _check_record_topics(list(topics))
+            check_record_topics(list(topics))
         except ParamError as exc:
             raise spec_error("topics", str(exc).removeprefix("record.topics: ")) from exc
         fmt = raw.get("format", "mcap")

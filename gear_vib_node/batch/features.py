@@ -11,7 +11,6 @@ member's labels, so the table is ready for a classifier.
 from __future__ import annotations
 
 import csv
-import json
 import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -19,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gear_vib_node.config.params import Params
+from gear_vib_node.config.params import Params, defaults
 from gear_vib_node.dsp.indicators import INDICATORS, condition_indicators
 from gear_vib_node.errors import ParamError, UserError
 from gear_vib_node.recording.npz import NpzError, params_of, read_npz, require, same_length
@@ -82,7 +81,7 @@ def _from_npz(path: Path, shaft: str) -> Signals:
 
     arrays = read_npz(path)
     try:
-        params = Params.from_json(json.dumps(params_of(arrays, path)))
+        params = Params(defaults()).updated(params_of(arrays, path))  # as from_json
     except ParamError as exc:
         raise NpzError(f"{path}: its params_json is refused: {exc}") from exc
     require(arrays, ["t"], path)

@@ -26,7 +26,7 @@ def check(v: Values) -> None:
     """Raise ParamError naming the key, its value and what is allowed, for the first rule
     ``v`` breaks."""
     _check_ordered_pairs(v)
-    _check_record_topics(v["record.topics"])
+    check_record_topics(v["record.topics"])
     faults.validate(v)
     _check_measurement(v)
     _check_view(v)
@@ -79,7 +79,7 @@ def _check_speed_fluctuation(v: Values) -> None:
         )
 
 
-def _check_record_topics(topics: list[str]) -> None:
+def check_record_topics(topics: list[str]) -> None:
     """Every entry names a topic of msgs_doc (relative, or absolute ending in its name)."""
     names = [n.lstrip("/") for n in load_topics()] + ["waveform"]
     for t in topics:

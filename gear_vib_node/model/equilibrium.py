@@ -24,8 +24,8 @@ import numpy as np
 
 from gear_vib_node.errors import ParamError
 from gear_vib_node.model.equations import evaluate, load_torque, workspace
-from gear_vib_node.model.packing import Packed, nominal_mesh_force
-from gear_vib_node.model.slots import N_AUX, N_DOF, N_STATE, OUT, P
+from gear_vib_node.model.packing import Packed
+from gear_vib_node.model.slots import N_AUX, N_DOF, N_STATE, OUT, P, nominal_mesh_force
 
 NEWTON_ITERATIONS = 50
 FD_STEP_M = 1e-9  # central-difference step of the Jacobian (m)

@@ -65,12 +65,6 @@ def iso_mean_stiffness(params: Values) -> float:
     return c * 1e9 * geo.width
 
 
-def nominal_mesh_force(p: np.ndarray) -> float:
-    """The static mesh force (N) along the line of action that carries the load torque:
-    T2 / (r_b2 cos beta); ``p`` the packed parameter vector."""
-    return abs(p[P.T2]) / (p[P.R2B] * p[P.COSB])
-
-
 def mean_mesh_stiffness(params: Values) -> float:
     """The mesh stiffness model's mean over a mesh cycle at nominal geometry (N/m): ISO
     6336-1's c_gamma_alpha L for the contact-line model (and its mean), the mean of the

@@ -1,13 +1,16 @@
 """The slots of the arrays the compiled kernels exchange: the packed scalar parameters
 (``P``) and the channels of one output sample (``OUT``), and the size of the state.
 
-Constants only, so that every kernel and whoever packs or reads their arrays share them
-without importing each other.
+Constants, and the one figure read straight off the packed vector that the fault kinds
+and the packing both need, so that every kernel and whoever packs or reads their arrays
+share them without importing each other.
 """
 
 from __future__ import annotations
 
 from enum import IntEnum
+
+import numpy as np
 
 from gear_vib_node.model.outputs import OUTPUTS
 
@@ -33,3 +36,9 @@ N_PARAM = len(P)
 # Slots of the per-sample output vector: the channels of signals.OUTPUTS, in order
 OUT = IntEnum("OUT", [name.upper() for name in OUTPUTS], start=0)
 N_AUX = len(OUT)
+
+
+def nominal_mesh_force(p: np.ndarray) -> float:
+    """The static mesh force (N) along the line of action that carries the load torque:
+    T2 / (r_b2 cos beta); ``p`` the packed parameter vector."""
+    return abs(p[P.T2]) / (p[P.R2B] * p[P.COSB])

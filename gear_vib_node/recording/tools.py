@@ -224,11 +224,9 @@ def recover(src: str | Path, dst: str | Path | None = None, compression: str = "
         return recover_bag(bag, compression, only=None if src.is_dir() else src)
     files = recording_files(src)
     dst = Path(dst) if dst is not None else src.with_name(src.stem + ".recovered.mcap")
-    check_output(dst, "--out", inputs=files)
+    check_output(dst, "--out", inputs=files)  # never a source, even with --force
     if dst.exists() and not force:
         raise RecordingError(f"{dst}: exists; choose another name or pass --force")
-    if dst.resolve() in {f.resolve() for f in files}:
-        raise RecordingError(f"{dst}: is the source; write the copy elsewhere")
     return _copy_clean(files, dst, compression), len(files)
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from gear_vib_node.errors import ParamError
 from gear_vib_node.model.damage import GEARS, RotatingForce
 from gear_vib_node.model.faults.kind import FaultKind, Values
-from gear_vib_node.model.slots import P
+from gear_vib_node.model.slots import P, nominal_mesh_force
 from gear_vib_node.schema.param import Param
 
 GRAMS_MM = 1e-6  # kg m per g mm
@@ -76,9 +76,7 @@ class Unbalance(FaultKind):
             u = params[key] * GRAMS_MM
             if u == 0.0:
                 continue
-            # the static mesh force T2 / (r_b2 cos beta) (packing.nominal_mesh_force, which
-            # imports this registry) and the body's weight
-            limit = abs(p[P.T2]) / (p[P.R2B] * p[P.COSB]) + mass * p[P.G]
+            limit = nominal_mesh_force(p) + mass * p[P.G]
             if u * w * w > limit:
                 allowed = limit / (w * w) / GRAMS_MM
                 raise ParamError(
