@@ -126,3 +126,15 @@ def test_a_speed_up_pulls_back_against_the_turning():
     expect = u / mass * np.array([w * w * math.cos(th1) + alpha * math.sin(th1),
                                   w * w * math.sin(th1) - alpha * math.cos(th1)])
     assert np.allclose(diff[[7, 8]], expect, rtol=1e-9, atol=0.0)
+
+
+def test_the_same_however_the_run_is_cut():
+    """The force depends on the time and the state only: chunks of any size give the
+    same samples, to the bit."""
+    params = Params.resolve(overrides={"fault.pinion_unbalance_g_mm": U_G_MM,
+                                       "fault.gear_unbalance_g_mm": 2 * U_G_MM,
+                                       "fault.gear_unbalance_phase_deg": 75.0})
+    whole = Simulation(params).run_samples(3000).values
+    sim = Simulation(params)
+    cut = np.concatenate([sim.run_samples(n).values for n in (7, 1500, 493, 1000)])
+    assert np.array_equal(whole, cut)
