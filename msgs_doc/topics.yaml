@@ -102,15 +102,16 @@ topics:
     channels: [t, speed_rpm, pinion_torque, ra_um, crack_depth_mm, spall_depth_um,
                spall_length_mm, spall_width, pitting_area, pitting_depth_um, tip_loss_mm,
                missing_tooth, wear_depth_um, pinion_eccentricity_um, gear_eccentricity_um,
-               pinion_unbalance_g_mm, gear_unbalance_g_mm]
+               pinion_unbalance_g_mm, gear_unbalance_g_mm, bearing_defect_mm,
+               bearing_defect_depth_um, bearing_defect_angle_deg, bearing_slip]
     description: >-
       The ground truth of each chunk: the operating point, the roughness and every live
       fault parameter (each severity and what may change with it) in force while it was
       computed (t is the chunk's first sample), in the keys' own units; missing_tooth is
       1 or 0. A recording alone tells what was wrong with the gear, and when: it is
       always recorded, and each MCAP file's metadata record gear_vib_condition lists its
-      changes. Where the faults sit (gear, tooth) and every other parameter are in the
-      recording's gear_vib_node metadata.
+      changes. Where the faults sit (gear, tooth, the bearing and its race) and every
+      other parameter are in the recording's gear_vib_node metadata.
   spectrum:
     type: std_msgs/msg/Float64MultiArray
     qos: {reliability: reliable, depth: 5}

@@ -22,15 +22,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from gear_vib_node.config.params import Params
-from gear_vib_node.model.slots import N_DOF, N_STATE
-from gear_vib_node.numerics.dopri5 import VELOCITY_SCALE
+from gear_vib_node.numerics.dopri5 import tolerance_vector
 from gear_vib_node.numerics.simulation import Simulation
 
 Step = Callable[[np.ndarray, float], np.ndarray]
 Norm = Callable[[np.ndarray], float]
 
-# weights of the gear's scaled norm: displacements in m, velocities / VELOCITY_SCALE in m
-STATE_WEIGHTS = np.concatenate([np.ones(N_DOF), np.full(N_STATE - N_DOF, 1.0 / VELOCITY_SCALE)])
+
+def state_weights(n: int) -> np.ndarray:
+    """The weights of the gear's scaled norm of a state of n components: displacements
+    (and angles) in m, velocities / VELOCITY_SCALE in m, as the solver's error control."""
+    return 1.0 / tolerance_vector(1.0, n)
 
 
 @dataclass
@@ -124,7 +126,7 @@ def benettin(step: Step, x0: np.ndarray, d0: float, interval: float, n_renorm: i
 def scaled_norm(dy: np.ndarray) -> float:
     """The gear state's norm (m): displacements in m, velocities divided by
     solver.VELOCITY_SCALE (1/s), the scaling the solver's error control uses too."""
-    return float(np.linalg.norm(dy * STATE_WEIGHTS))
+    return float(np.linalg.norm(dy * state_weights(dy.size)))
 
 
 def pair_tolerances(rtol: float, atol: float, d0: float, y_size: float,
@@ -174,9 +176,9 @@ def gear_lle(params: Params, transient_s: float, duration_s: float, d0: float = 
 
     def state_at(traj: Simulation, t: float) -> np.ndarray:
         states, _ = traj.sample(np.array([t]))
-        return states[0]
+        return states[0, :y0.size]  # the state (the ball supports' forces follow it)
 
-    u = 1.0 / STATE_WEIGHTS  # all ones in the scaled coordinates
+    u = 1.0 / state_weights(y0.size)  # all ones in the scaled coordinates
     companion = ref.fork(y=y0 + (d0 / scaled_norm(u)) * u, t=t0)
     logs = np.empty(n_renorm)
     for k in range(n_renorm):

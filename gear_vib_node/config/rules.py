@@ -15,6 +15,8 @@ from gear_vib_node.contract.channels import sensor_columns
 from gear_vib_node.contract.topics import load_topics, waveform_choices
 from gear_vib_node.errors import ParamError, shorten
 from gear_vib_node.model import faults
+from gear_vib_node.model.ball_supports import bearing_of
+from gear_vib_node.model.damage import GEARS
 
 MAX_FRACTAL_WAVES = 200  # waves per mesh cycle the solver must still resolve
 MAX_SPEED_HARMONICS = 8
@@ -28,12 +30,28 @@ def check(v: Values) -> None:
     _check_ordered_pairs(v)
     check_record_topics(v["record.topics"])
     faults.validate(v)
+    _check_bearings(v)
     _check_measurement(v)
     _check_view(v)
     if 0.0 < v["node.status_period_s"] < 0.1:
         raise ParamError(f"node.status_period_s: {v['node.status_period_s']:g} s is out of "
                          "range; allowed 0 (no status line) or [0.1, 3600] s")
     _check_speed_fluctuation(v)
+
+
+def _check_bearings(v: Values) -> None:
+    """With the ball supports: each bearing's ball set is possible, and a defect is
+    narrower than its balls."""
+    if v["supports.bearing_model"] != "ball":
+        return
+    balls = {body: bearing_of(v, body).ball_mm for body in GEARS}
+    width = v["fault.bearing_defect_mm"]
+    ball = balls[v["fault.bearing_shaft"]]
+    if v["fault.bearing_location"] != "none" and width >= ball:
+        raise ParamError(
+            f"fault.bearing_defect_mm: {width:g} mm is as wide as the "
+            f"{v['fault.bearing_shaft']}'s balls ({ball:g} mm): the ball would fall in; "
+            f"allowed [0, {ball:g}) mm")
 
 
 def _check_ordered_pairs(v: Values) -> None:

@@ -90,9 +90,20 @@ def kurtogram(x: np.ndarray, fs: float, levels: int = 6) -> list[Band]:
             for level, lo, hi in kurtogram_bands(fs, levels)]
 
 
-def best_band(x: np.ndarray, fs: float, levels: int = 6) -> Band:
-    """The band of largest spectral kurtosis (where a defect's impulses ring)."""
-    return max(kurtogram(x, fs, levels), key=lambda b: b.kurtosis)
+def best_band(x: np.ndarray, fs: float, levels: int = 6, min_hz: float = 0.0,
+              max_hz: float | None = None) -> Band:
+    """The band of largest spectral kurtosis (where a defect's impulses ring), of those
+    within [min_hz, max_hz] (Hz). ``max_hz``: a sensor's anti-alias passband (above it a
+    filtered signal keeps only the leak of its largest impulse, whose kurtosis is the
+    largest of all); ``min_hz``: above the shafts' and the load zone's modulation, whose
+    once-per-revolution swings are impulsive too (Randall & Antoni 2011 demodulate above
+    the gear mesh's dominant harmonics)."""
+    top = 0.5 * fs if max_hz is None else max_hz
+    bands = [b for b in kurtogram(x, fs, levels) if b.lo_hz >= min_hz and b.hi_hz <= top]
+    if not bands:
+        raise ValueError(f"the band [{min_hz:g}, {top:g}] Hz holds no band of the "
+                         f"kurtogram; allowed a band wider than {0.5 * fs / 2**levels:g} Hz")
+    return max(bands, key=lambda b: b.kurtosis)
 
 
 def squared_envelope_spectrum(x: np.ndarray, fs: float, band: Band

@@ -22,7 +22,7 @@ from gear_vib_node.measurement.filters import Sos, pad_sections
 from gear_vib_node.measurement.housing import AXES, Housing, drive_at
 from gear_vib_node.measurement.sensor import Accelerometer, G, sensor_sections
 from gear_vib_node.model.outputs import OUTPUTS
-from gear_vib_node.model.slots import N_STATE
+from gear_vib_node.model.slots import HOUSING, N_STATE
 
 BEARINGS = {"pinion_bearing": 0, "gear_bearing": 1}
 BODY_CHANNELS = {"pinion": ("acc_x1", "acc_y1", "acc_z1"), "gear": ("acc_x2", "acc_y2",
@@ -65,6 +65,9 @@ class SensorChain:
         self.adc = adc
         self.output = params["sensor.output"]
         self.names = self._names()
+        # the ball supports' force on the housing is not a spring's: the model's rows
+        # carry it
+        self.ball = params["supports.bearing_model"] == "ball"
         self.clipped_sensor = np.zeros(len(places), dtype=np.int64)
         self.clipped_adc = np.zeros(len(places), dtype=np.int64)
 
@@ -81,7 +84,8 @@ class SensorChain:
         if chain is None:
             return
         n = 2 * chain._daq[0].taps.size + 2 * chain.step
-        chain.process(0, np.zeros((n, N_STATE)), np.zeros((n, len(OUTPUTS))))
+        width = HOUSING + 4 if chain.ball else N_STATE
+        chain.process(0, np.zeros((n, width)), np.zeros((n, len(OUTPUTS))))
 
     def _names(self) -> list[str]:
         return ["t", *sensor_columns([s.place for s in self.sensors], self.output)]
@@ -105,10 +109,18 @@ class SensorChain:
         if out.size == 0:
             return out, 0
         states = np.ascontiguousarray(states)
-        drive = self.housing.drive_args(BEARINGS[location], AXES.index(axis))
         modes = self._modes[i]
+        body, a = BEARINGS[location], AXES.index(axis)
+        if self.ball and a < 2:  # the ball supports' radial force, beside the state
+            own, other = HOUSING + 2 * body + a, HOUSING + 2 * (1 - body) + a
+            c = self.housing.coupling
+            # at rest the housing does not move: its modes have no static response
+            clipped = _ball_sensor(states, own, other, c, modes.sos,
+                                   modes.state(states[0, own] + c * states[0, other]),
+                                   *sensor.sense_args(0.0), np.empty(out.size), out)
+            return out, int(clipped)
+        drive = self.housing.drive_args(body, a)
         zi = modes.state(drive_at(states[0], *drive))
-        # at rest the housing does not move: its modes have no static response
         clipped = _bearing_sensor(states, *drive, modes.sos, zi, *sensor.sense_args(0.0),
                                   np.empty(out.size), out)
         return out, int(clipped)
@@ -149,15 +161,41 @@ def _bearing_sensor(states: np.ndarray, own: int, other: int, k: float, c_own: f
                     mode_zi: np.ndarray, sensor_sos: np.ndarray, sensor_zi: np.ndarray,
                     range_ms2: float, volts_per_ms2: float, drive: np.ndarray,
                     out: np.ndarray) -> int:
-    """Per state row: the support force (into ``drive``), the housing's modes (summed
-    into out), the sensor (in place); the volts in out, the count of clipped samples
-    returned. Three passes, each short enough to keep its state in registers (one fused
-    loop ran slower); the modes four at a time (``mode_sos`` padded with silent
-    sections to a multiple of four), so that their recursions overlap. Each sample sees
-    the same operations in the same order however the run is cut."""
+    """Per state row: the linear supports' force (into ``drive``), then the housing and
+    the sensor (``_housing_sensor``)."""
     n = states.shape[0]
     for r in range(n):
         drive[r] = drive_at(states[r], own, other, k, c_own, c_other, coupling)
+    return _housing_sensor(drive, mode_sos, mode_zi, sensor_sos, sensor_zi, range_ms2,
+                           volts_per_ms2, out)
+
+
+@kernel
+def _ball_sensor(states: np.ndarray, own: int, other: int, coupling: float,
+                 mode_sos: np.ndarray, mode_zi: np.ndarray, sensor_sos: np.ndarray,
+                 sensor_zi: np.ndarray, range_ms2: float, volts_per_ms2: float,
+                 drive: np.ndarray, out: np.ndarray) -> int:
+    """Per row: the ball bearings' force on the housing, the columns ``own`` and
+    ``other`` of the rows (numerics/simulation.py puts them after the state), into
+    ``drive``; then the housing and the sensor (``_housing_sensor``)."""
+    n = states.shape[0]
+    for r in range(n):
+        drive[r] = states[r, own] + coupling * states[r, other]
+    return _housing_sensor(drive, mode_sos, mode_zi, sensor_sos, sensor_zi, range_ms2,
+                           volts_per_ms2, out)
+
+
+@kernel(inline=True)
+def _housing_sensor(drive: np.ndarray, mode_sos: np.ndarray, mode_zi: np.ndarray,
+                    sensor_sos: np.ndarray, sensor_zi: np.ndarray, range_ms2: float,
+                    volts_per_ms2: float, out: np.ndarray) -> int:
+    """The housing's modes driven by ``drive`` (summed into out), the sensor (in place);
+    the volts in out, the count of clipped samples returned. Passes short enough to keep
+    their state in registers (one fused loop ran slower); the modes four at a time
+    (``mode_sos`` padded with silent sections to a multiple of four), so that their
+    recursions overlap. Each sample sees the same operations in the same order however
+    the run is cut."""
+    n = drive.size
     for g in range(0, mode_sos.shape[0], 4):
         s0, s1, s2, s3 = (mode_sos[g], mode_sos[g + 1], mode_sos[g + 2], mode_sos[g + 3])
         p0, q0 = mode_zi[g, 0], mode_zi[g, 1]

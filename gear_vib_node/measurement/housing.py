@@ -136,3 +136,4 @@ def drive_at(row: np.ndarray, own: int, other: int, k: float, c_own: float,
     along the sensor's direction."""
     return (k * row[own] + c_own * row[7 + own]
             + coupling * (k * row[other] + c_other * row[7 + other]))
+

@@ -20,6 +20,9 @@ tables and the compiled right-hand side consume them, and know nothing else of f
 - ``PitchOffset``: a body's pitch circle moved off its shaft's centre by a distance that
   turns with the body (a rigid-body offset): the right-hand side moves the contact's
   centres by it.
+- ``RotatingForce``: a force on a body's centre that turns with it (a mass off its axis).
+- ``BearingDefect`` and ``CageSlip``: a localised defect in a ball bearing, and how its
+  cage slips (the ``ball`` support model, model/bearing.py).
 
 ``Damage`` is what the tables read of one tooth: the effects on it, accumulated.
 """
@@ -135,6 +138,30 @@ class RotatingForce:
     body: str
     mass_radius: float
     angle: float
+
+
+@dataclass(frozen=True)
+class BearingDefect:
+    """A localised defect in ``body``'s ball bearing: on its outer race (fixed in the
+    housing), its inner race (turning with the shaft) or one ball (turning with the
+    ball's spin, carried by the cage); ``width`` along the rolling direction and
+    ``depth`` (m), at ``angle`` (rad) from the centre of the load zone (a ball defect:
+    its spin angle from facing the outer race) at t = 0."""
+
+    body: str
+    location: str  # "outer" | "inner" | "ball"
+    width: float
+    depth: float
+    angle: float
+
+
+@dataclass(frozen=True)
+class CageSlip:
+    """The bearings' cages slip: their speed varies by ``relative_std`` from one shaft
+    revolution to the next, the draws keyed by ``seed``."""
+
+    relative_std: float
+    seed: int
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ from gear_vib_node.model.backlash import (
     centre_backlash,
     fractal_lookup,
 )
+from gear_vib_node.model.bearing import support_rates
 from gear_vib_node.model.friction import (
     MAX_POINTS_PER_LINE,
     N_PT_ROWS,
@@ -60,13 +61,17 @@ class Workspace(NamedTuple):
     log_share: np.ndarray
     share: np.ndarray
     pts: np.ndarray
+    slip: np.ndarray
 
 
 def workspace() -> Workspace:
-    """A fresh Workspace (one per integrator: kernels write into it)."""
-    per_line = [np.zeros(MAX_LINES) for _ in range(len(Workspace._fields) - 2)]
-    return Workspace(np.zeros((N_LINE_ROWS, MAX_LINES)), *per_line,
-                     np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)))
+    """A fresh Workspace (one per integrator: kernels write into it). ``slip`` caches each
+    cage's slip draws (model/bearing.slip_rate): a revolution index no angle has."""
+    slip = np.zeros((2, 3))
+    slip[:, 0] = -1.0
+    return Workspace(np.zeros((N_LINE_ROWS, MAX_LINES)), np.zeros(MAX_LINES),
+                     np.zeros(MAX_LINES),
+                     np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)), slip)
 
 
 @kernel(inline=True)
@@ -325,11 +330,16 @@ def rhs(t, y, m, ws, dydt, aux, channels):
     if p[P.UNB] > 0.5:
         ux1, uy1, ux2, uy2 = rotating_forces(th1, om1, al1, u2, om2, p)
         qx1, qy1, qx2, qy2 = qx + ux1, qy + uy1, ux2 - qx, uy2 - qy
-    dydt[7] = (qx1 - kxy * y[0] - p[P.CXY1] * y[7]) * m1
-    dydt[8] = (qy1 - kxy * y[1] - p[P.CXY1] * y[8]) * m1 - g
+    if p[P.BALL] > 0.5:  # each body on its journal, each journal on its balls
+        th2 = th1 * p[P.RATIO] + u2 * p[P.INV_R2B]
+        support_rates(y, 0, th1, om1, qx1, qy1, g, m1, m.bearings, ws.slip, dydt)
+        support_rates(y, 1, -th2, -om2, qx2, qy2, g, m2, m.bearings, ws.slip, dydt)
+    else:
+        dydt[7] = (qx1 - kxy * y[0] - p[P.CXY1] * y[7]) * m1
+        dydt[8] = (qy1 - kxy * y[1] - p[P.CXY1] * y[8]) * m1 - g
+        dydt[10] = (qx2 - kxy * y[3] - p[P.CXY2] * y[10]) * m2
+        dydt[11] = (qy2 - kxy * y[4] - p[P.CXY2] * y[11]) * m2 - g
     dydt[9] = (qz - kz * y[2] - p[P.CZ1] * y[9]) * m1
-    dydt[10] = (qx2 - kxy * y[3] - p[P.CXY2] * y[10]) * m2
-    dydt[11] = (qy2 - kxy * y[4] - p[P.CXY2] * y[11]) * m2 - g
     dydt[12] = (-qz - kz * y[5] - p[P.CZ2] * y[12]) * m2
     dydt[13] = q2 * p[P.INV_MEQ]
     if not channels:

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gear_vib_node.errors import ParamError
+from gear_vib_node.model.ball_start import ball_equilibrium
 from gear_vib_node.model.equations import evaluate, load_torque, workspace
 from gear_vib_node.model.packing import Packed
 from gear_vib_node.model.slots import N_AUX, N_DOF, N_STATE, OUT, P, nominal_mesh_force
@@ -163,10 +164,17 @@ def _line_search(bal: _Balance, q: np.ndarray, step: np.ndarray, r_norm: float, 
 
 
 def static_equilibrium(m: Packed, tol_n: float = 1e-7) -> np.ndarray:
-    """The 14-vector of the initial state: the static equilibrium, velocities zero.
+    """The initial state (14, or 24 with the ball supports): the static equilibrium,
+    velocities zero.
 
     Raises NoEquilibriumError when the pair cannot carry the load (see the module docstring).
     """
+    if m.p[P.BALL] > 0.5:
+        # the linear springs of model/ball_supports.py first, then the journals
+        p = m.p.copy()
+        p[P.BALL] = 0.0
+        q = static_equilibrium(m._replace(p=p), tol_n)[:N_DOF]
+        return ball_equilibrium(m, _Balance.of(m).m, q, tol_n)
     full = _Balance.of(m)
     q = _newton(full, _predictor(m), tol_n, damped=False)
     if q is None:

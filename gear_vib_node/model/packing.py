@@ -19,6 +19,7 @@ import numpy as np
 
 from gear_vib_node.model import faults
 from gear_vib_node.model.backlash import fractal_table, fractal_waves
+from gear_vib_node.model.ball_supports import bearing_rows
 from gear_vib_node.model.damage import GEARS
 from gear_vib_node.model.friction import BK_LOAD_CONSTANT, bk_prefactor
 from gear_vib_node.model.geometry import geometry_of, involute
@@ -29,7 +30,7 @@ from gear_vib_node.model.pe_tables import (
     mesh_stiffness_curve,
     whole_teeth,
 )
-from gear_vib_node.model.slots import N_PARAM, P
+from gear_vib_node.model.slots import N_BEARING, N_PARAM, P
 from gear_vib_node.model.stiffness import iso6336_c_gamma_alpha, unit_stiffness
 
 GRAVITY = 9.80665  # m/s^2
@@ -45,8 +46,9 @@ class Packed(NamedTuple):
     pinion's speed profile, segments of start time s, speed rad/s, acceleration rad/s^2
     and angle rad at their start; none: the constant speed OMEGA1), ``load`` (3 x S: the
     gear's load torque profile, segments of start time s, torque N*m and its rate N*m/s;
-    none: the constant T2) and ``noise`` (the random load on the gear, N*m: sample j is
-    at (NOISE_T0 + j) NOISE_DT, NOISE_T0 a whole number; empty: none)."""
+    none: the constant T2), ``noise`` (the random load on the gear, N*m: sample j is
+    at (NOISE_T0 + j) NOISE_DT, NOISE_T0 a whole number; empty: none) and ``bearings``
+    (2 x N_BEARING: the ball supports' rows, slots model.slots.B; zeros when linear)."""
 
     p: np.ndarray
     fractal: np.ndarray
@@ -55,6 +57,7 @@ class Packed(NamedTuple):
     motion: np.ndarray = np.zeros((4, 0))
     load: np.ndarray = np.zeros((3, 0))
     noise: np.ndarray = np.zeros(0)
+    bearings: np.ndarray = np.zeros((2, N_BEARING))
 
 
 def iso_mean_stiffness(params: Values) -> float:
@@ -180,7 +183,13 @@ def pack(params: Values, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     sp = np.array([lam, phi], dtype=np.float64).reshape(2, len(lam))
     tables = mesh_tables(params) if pe else empty_tables()
     p[P.PE_WHOLE] = 1.0 if pe and whole_teeth(tables) else 0.0
-    return Packed(p, _fractal_table(*fractal), sp, tables)
+    bearings = np.zeros((2, N_BEARING))
+    if params["supports.bearing_model"] == "ball":
+        p[P.BALL] = 1.0
+        # the static equilibrium's first solve takes the supports as linear springs of
+        # the ball bearings' stiffness at their static loads (model/equilibrium.py)
+        bearings, p[P.KXY] = bearing_rows(params, p)
+    return Packed(p, _fractal_table(*fractal), sp, tables, bearings=bearings)
 
 
 def _fractal_table(counts: np.ndarray, amps: np.ndarray) -> np.ndarray:

@@ -29,9 +29,42 @@ P = IntEnum("P", [
     "BKPREF", "VMIN", "MUMIN", "MUMAX", "G", "OMEGA1", "TH1REF", "TREF", "FLUCTW",
     "T2", "MEANK", "PE", "Z2", "ECC", "E1", "PHI1", "E2", "PHI2", "PE_WHOLE", "NOISE_T0",
     "NOISE_DT", "INV_M1", "INV_M2", "INV_MEQ", "INV_R2B", "INV_TAN_BB", "INV_COS_BB",
-    "LOAD_NU", "INV_VEPS", "INV_PBT", "UNB", "U1", "PSI1", "U2", "PSI2",
+    "LOAD_NU", "INV_VEPS", "INV_PBT", "UNB", "U1", "PSI1", "U2", "PSI2", "BALL",
 ], start=0)
 N_PARAM = len(P)
+
+# The ball supports' state, after the linear model's 14 (model/bearing.py): each body's
+# journal (the inner ring and the shaft's end) x, y (m), their rates, and each cage's lag
+# behind its nominal angle (rad): J_POS + 2 b, J_VEL + 2 b, LAG + b for body b.
+J_POS, J_VEL, LAG = 14, 18, 22
+N_STATE_BALL = 24
+# With the ball supports, the output rows carry each bearing's force on the housing
+# (x, y; pinion's then gear's, N) after the state (numerics/simulation.py)
+HOUSING = N_STATE_BALL
+
+# Slots of one bearing's packed row (model/bearing.py, ``Packed.bearings``): its balls,
+# contact constant (N/m^1.5), radial clearance (m), cage and spin ratios, the rotation
+# between neighbouring balls, ball 0's angle at t = 0, the race contact radii and the
+# relative radii a defect's edges are met with (m), the defect (DEFECT 0 none, 1 outer
+# race, 2 inner race, 3 ball; half width and depth in m, angle in rad), the cage slip
+# (relative std, seed), the journal's mass (kg) and reciprocal, the shaft's stiffness
+# (N/m) and damping (N*s/m), the contact damping (N*s/m) and the ball radius (m); then the
+# table of the balls' angles in the cage.
+B = IntEnum("B", [
+    "Z", "KC", "CR", "CAGE", "SPIN", "STEP_C", "STEP_S", "PHI0", "RO", "RI", "RXO", "RXI",
+    "DEFECT", "HALF_W", "DEPTH", "ANGLE", "SLIP", "SEED", "MJ", "INV_MJ", "KJ", "CS", "CB",
+    "RB",
+], start=0)
+# after the named slots, each ball's angle in the cage, cos then sin (MAX_BALLS each)
+MAX_BALLS = 60
+B_TABLE = len(B)
+N_BEARING = B_TABLE + 2 * MAX_BALLS
+
+
+def state_size(p: np.ndarray) -> int:
+    """The size of the state of packed parameters ``p``: the linear supports' 14, or the
+    ball supports' 24."""
+    return N_STATE_BALL if p[P.BALL] > 0.5 else N_STATE
 
 # Slots of the per-sample output vector: the channels of signals.OUTPUTS, in order
 OUT = IntEnum("OUT", [name.upper() for name in OUTPUTS], start=0)

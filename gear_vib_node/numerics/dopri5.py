@@ -26,7 +26,7 @@ import numpy as np
 from gear_vib_node.jit import kernel
 from gear_vib_node.model.equations import Workspace, evaluate, rhs, workspace
 from gear_vib_node.model.packing import Packed
-from gear_vib_node.model.slots import N_AUX, N_DOF, N_STATE
+from gear_vib_node.model.slots import J_VEL, LAG, N_AUX, N_DOF, N_STATE
 
 VELOCITY_SCALE = 2.0 * np.pi * 1000.0  # 1/s
 
@@ -115,8 +115,12 @@ class SolverState:
     K: np.ndarray
     scalars: np.ndarray
     ws: Workspace = field(default_factory=workspace)
-    scratch: np.ndarray = field(default_factory=lambda: np.zeros((3, N_STATE)))
+    scratch: np.ndarray | None = None  # (3, the state's size): made to fit y
     aux: np.ndarray = field(default_factory=lambda: np.zeros(N_AUX))
+
+    def __post_init__(self):
+        if self.scratch is None:
+            self.scratch = np.zeros((3, self.y.size))
 
     @classmethod
     def start(cls, t0: float, y0: np.ndarray, h0: float) -> SolverState:
@@ -128,8 +132,8 @@ class SolverState:
         scalars[S_HLAST] = -1.0  # marks f as not yet evaluated
         scalars[S_LOG_ERRPREV] = np.log(FIRST_ERR_PREV)
         y0 = np.ascontiguousarray(y0, dtype=np.float64)
-        return cls(y=y0.copy(), f=np.zeros(N_STATE), y_old=y0.copy(),
-                   K=np.zeros((7, N_STATE)), scalars=scalars)
+        return cls(y=y0.copy(), f=np.zeros(y0.size), y_old=y0.copy(),
+                   K=np.zeros((7, y0.size)), scalars=scalars)
 
     @property
     def t(self) -> float:
@@ -142,10 +146,13 @@ class SolverState:
                            self.scalars.copy(), workspace())
 
 
-def tolerance_vector(atol: float) -> np.ndarray:
-    """Per-component absolute tolerances: atol for displacements, scaled for velocities."""
-    tol = np.full(N_STATE, atol)
-    tol[N_DOF:] *= VELOCITY_SCALE
+def tolerance_vector(atol: float, n: int = N_STATE) -> np.ndarray:
+    """Per-component absolute tolerances of a state of ``n`` components: atol for
+    displacements (and the ball supports' cage lags, in rad), scaled for velocities."""
+    tol = np.full(n, atol)
+    tol[N_DOF:N_STATE] *= VELOCITY_SCALE
+    if n > N_STATE:  # the ball supports' journals (model/slots.J_POS)
+        tol[J_VEL:LAG] *= VELOCITY_SCALE
     return tol
 
 
@@ -339,7 +346,7 @@ def advance_to(state: SolverState, t_out: np.ndarray, m: Packed, rtol: float,
     """
     t_out = np.ascontiguousarray(t_out, dtype=np.float64)
     n = t_out.size
-    out_y = np.empty((n, N_STATE))
+    out_y = np.empty((n, state.y.size))
     out_aux = np.empty((n, N_AUX))
     status, filled = advance(t_out, state.y, state.f, state.y_old, state.K, state.scalars,
                              state.ws, m, rtol, atol_vec, max_step, out_y, out_aux,

@@ -22,12 +22,13 @@ from gear_vib_node.config.params import Params
 from gear_vib_node.config.scenario import Action, Scenario, scenario_of
 from gear_vib_node.contract.channels import CONDITION, condition_row
 from gear_vib_node.jit import kernel
+from gear_vib_node.model.bearing import housing_forces
 from gear_vib_node.model.equations import pinion_motion
 from gear_vib_node.model.equilibrium import static_equilibrium
 from gear_vib_node.model.feasibility import check_modes
 from gear_vib_node.model.outputs import OUTPUTS
 from gear_vib_node.model.packing import Packed, pack
-from gear_vib_node.model.slots import OUT, P
+from gear_vib_node.model.slots import OUT, P, state_size
 from gear_vib_node.numerics.dopri5 import (
     S_HLAST,
     S_NFEV,
@@ -60,7 +61,7 @@ class Chunk:
 
     first_index: int
     t: np.ndarray
-    states: np.ndarray
+    states: np.ndarray  # the state rows; with the ball supports, then their housing forces
     values: np.ndarray  # (n, N_AUX), columns in OUTPUTS order
     params: Params | None = None  # the parameters in force at its end
     condition: np.ndarray | None = None  # rows of signals.CONDITION: at its start, changes
@@ -175,7 +176,7 @@ class Simulation:
 
     def _set_tolerances(self, rtol: float, atol: float) -> None:
         self.rtol = rtol
-        self.atol = tolerance_vector(atol)
+        self.atol = tolerance_vector(atol, state_size(self._packed.p))
 
     # ---- time ----------------------------------------------------------------------
     @property
@@ -289,6 +290,11 @@ class Simulation:
                                     self.max_step)
         if t.size:
             self._last = (float(t[-1]), states[-1].copy())
+        if self._packed.p[P.BALL] > 0.5:  # the bearings' forces on the housing after it
+            forces = np.empty((t.size, 4))
+            housing_forces(states, values[:, OUT.ANGLE_PINION], values[:, OUT.ANGLE_GEAR],
+                           self._packed.bearings, forces)
+            states = np.hstack([states, forces])
         return states, values
 
     # ---- the scenario ------------------------------------------------------------------

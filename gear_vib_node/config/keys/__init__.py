@@ -11,13 +11,13 @@ config/presets.py documents every value the paper leaves out.
 
 from __future__ import annotations
 
-from gear_vib_node.config.keys import measurement, model, run
+from gear_vib_node.config.keys import bearing, measurement, model, run
 from gear_vib_node.model import faults
 from gear_vib_node.schema.param import Param
 
 SCHEMA: dict[str, Param] = {
     p.key: p
-    for p in (*model.PHYSICS, *faults.keys(), *measurement.SENSORS, *run.SCENARIO,
-              *measurement.TACHO, *model.SWITCHES, *run.STREAM, *run.VIEW, *run.RECORD,
-              *run.QOS)
+    for p in (*model.PHYSICS, *bearing.BEARINGS, *faults.keys(), *measurement.SENSORS,
+              *run.SCENARIO, *measurement.TACHO, *model.SWITCHES, *run.STREAM, *run.VIEW,
+              *run.RECORD, *run.QOS)
 }

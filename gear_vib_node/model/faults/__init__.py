@@ -15,6 +15,8 @@ from typing import Any
 from gear_vib_node.errors import ParamError
 from gear_vib_node.model.damage import (
     GEARS,
+    BearingDefect,
+    CageSlip,
     Flank,
     FlankDeviation,
     PitchOffset,
@@ -22,6 +24,7 @@ from gear_vib_node.model.damage import (
     ToothChange,
 )
 from gear_vib_node.model.faults import (
+    bearing,
     breakage,
     crack,
     pitting,
@@ -34,7 +37,7 @@ from gear_vib_node.model.faults.kind import FaultKind, Values
 from gear_vib_node.schema.param import Param
 
 KINDS: tuple[FaultKind, ...] = (crack.KIND, spall.KIND, pitting.KIND, breakage.KIND,
-                                wear.KIND, runout.KIND, unbalance.KIND)
+                                wear.KIND, runout.KIND, unbalance.KIND, bearing.KIND)
 TOOTH_KINDS = tuple(k for k in KINDS if k.tooth_fault)
 HEALTHY_LABEL = "healthy"  # the dataset's fault label without a fault
 
@@ -70,7 +73,7 @@ def present(params: Values) -> list[FaultKind]:
 
 def label(params: Values) -> str:
     """The dataset's fault label: the kinds present joined by ``+``, or ``healthy``."""
-    return "+".join(kind.name for kind in present(params)) or HEALTHY_LABEL
+    return "+".join(kind.label(params) for kind in present(params)) or HEALTHY_LABEL
 
 
 def tooth_fault_names(params: Values) -> list[str]:
@@ -121,6 +124,19 @@ def pitch_offsets(params: Values) -> dict[str, PitchOffset]:
 def rotating_forces(params: Values) -> dict[str, RotatingForce]:
     """The rotating force on each body that has one."""
     return _per_body(params, "rotating_forces", "rotating force on")
+
+
+def bearing_defects(params: Values) -> dict[str, BearingDefect]:
+    """The defect in each body's ball bearing that has one."""
+    return _per_body(params, "bearing_defects", "bearing defect in")
+
+
+def cage_slip(params: Values) -> CageSlip:
+    """How the ball bearings' cages slip (none: they do not)."""
+    said = [s for kind in KINDS if (s := kind.cage_slip(params)) is not None]
+    if len(said) > 1:
+        raise ValueError("two fault kinds say how the cages slip")
+    return said[0] if said else CageSlip(0.0, 0)
 
 
 def _per_body(params: Values, effect: str, what: str) -> dict[str, Any]:

@@ -14,8 +14,10 @@ once in the registry (``__init__``). It declares:
 - its section of docs/FAULTS.md (``doc``);
 - its effect, as the generic effects of model/damage.py: per-tooth changes
   (``tooth_changes``), a profile deviation on every tooth of a gear (``deviation``) and
-  pitch circles moved off their shafts (``pitch_offsets``). The tables and the kernels
-  consume those and know no kind by name.
+  pitch circles moved off their shafts (``pitch_offsets``), forces turning with a body
+  (``rotating_forces``), defects in a ball bearing (``bearing_defects``) and the cages'
+  slip (``cage_slip``). The tables and the kernels consume those and know no kind by
+  name.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ import numpy as np
 from gear_vib_node.errors import ParamError
 from gear_vib_node.model.damage import (
     GEARS,
+    BearingDefect,
+    CageSlip,
     Flank,
     FlankDeviation,
     PitchOffset,
@@ -70,6 +74,11 @@ class FaultKind:
         """The gears it sits on (when present)."""
         return (params[f"fault.{self.name}_gear"],)
 
+    def label(self, params: Values) -> str:
+        """Its part of the dataset's fault label (its name; a kind with classes of its own
+        says which)."""
+        return self.name
+
     def describe(self, params: Values) -> str:
         """What is wrong, in words: "1.5 mm crack on pinion tooth 0"."""
         raise NotImplementedError(f"{type(self).__name__} says what it is")
@@ -96,6 +105,14 @@ class FaultKind:
     def rotating_forces(self, params: Values) -> list[RotatingForce]:
         """The forces it puts on the bodies' centres, turning with them."""
         return []
+
+    def bearing_defects(self, params: Values) -> list[BearingDefect]:
+        """The defects it puts in the bodies' ball bearings."""
+        return []
+
+    def cage_slip(self, params: Values) -> CageSlip | None:
+        """How the ball bearings' cages slip, if it says."""
+        return None
 
 
 def location_keys(name: str, what: str) -> tuple[Param, Param]:

@@ -1,0 +1,354 @@
+"""Deep-groove ball bearings: the ``ball`` support model (docs/BEARINGS.md).
+
+Each body's radial support is a journal (its bearing's inner ring and its shaft's end, a
+mass of its own) on a ball bearing whose outer ring sits in the housing. The shaft's
+lateral stiffness joins the body to its journal; the balls join the journal to the
+housing. Ball j sits at phi_j = phi_c + 2 pi j / Z, the cage at phi_c = FTF theta_s +
+lag, theta_s the shaft's angle and lag the cage's random slip (a state of its own). Its
+contact is Hertzian, delta_j = x cos phi_j + y sin phi_j - c_r - Delta_j, and pushes the
+journal back with k_c max(delta_j, 0)^1.5 (Harris & Kotzalas; Sawalhi & Randall 2008).
+A localised defect adds Delta_j to the ball over it, along the ball's path over its edges.
+
+Numerics only: the geometry, the contact constant, the fault frequencies and the
+compiled forces. model/packing.py reads the keys and fills the rows (model/slots.B).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from gear_vib_node.jit import kernel
+from gear_vib_node.model.randomness import CAGE_SLIP, normal_at
+from gear_vib_node.model.slots import B_TABLE, J_POS, J_VEL, LAG, MAX_BALLS, B
+
+STEEL_E = 2.08e11  # Pa, bearing steel (AISI 52100)
+STEEL_NU = 0.3
+GROOVE_RATIO = 0.52  # raceway groove radius / ball diameter, both races (Harris: 0.515-0.53)
+OUTER, INNER, BALL = 1, 2, 3  # the defect codes of B.DEFECT
+TWO_PI = 2.0 * np.pi
+
+
+@dataclass(frozen=True)
+class BallBearing:
+    """A deep-groove ball bearing's ball set: Z balls of ``ball_mm`` on a pitch circle of
+    ``pitch_mm`` at contact angle ``contact_deg``, raceway grooves of ``groove_ratio``
+    times the ball's diameter."""
+
+    balls: int
+    ball_mm: float
+    pitch_mm: float
+    contact_deg: float = 0.0
+    groove_ratio: float = GROOVE_RATIO
+
+    @property
+    def ratio(self) -> float:
+        """d cos(alpha) / D."""
+        return self.ball_mm * math.cos(math.radians(self.contact_deg)) / self.pitch_mm
+
+    def frequencies(self) -> dict[str, float]:
+        """The fault frequencies per shaft revolution (orders): the cage (FTF), the ball
+        passes on the outer and the inner race (BPFO, BPFI) and the ball's spin (BSF; a
+        ball defect strikes the races at 2 BSF)."""
+        r = self.ratio
+        z = self.balls
+        return {"ftf": 0.5 * (1.0 - r), "bpfo": 0.5 * z * (1.0 - r),
+                "bpfi": 0.5 * z * (1.0 + r),
+                "bsf": self.pitch_mm / (2.0 * self.ball_mm) * (1.0 - r * r)}
+
+    def race_radii(self) -> tuple[float, float]:
+        """The outer and the inner race's radius at the contact (m)."""
+        d, dp = self.ball_mm * 1e-3, self.pitch_mm * 1e-3
+        c = math.cos(math.radians(self.contact_deg))
+        return 0.5 * (dp + d * c), 0.5 * (dp - d * c)
+
+    def relative_radii(self) -> tuple[float, float]:
+        """The ball's and each race's relative radius in the rolling direction (m), outer
+        then inner: how deep a ball sinks into a gap of the race (or a race into a gap of
+        the ball) that it bridges."""
+        r = 0.5e-3 * self.ball_mm
+        ro, ri = self.race_radii()
+        return 1.0 / (1.0 / r - 1.0 / ro), 1.0 / (1.0 / r + 1.0 / ri)
+
+    def contact_constants(self) -> tuple[float, float, float]:
+        """(k_i, k_o, k_c) (N/m^1.5): each race's Hertz point-contact constant, Q =
+        k delta^1.5, from its curvature sums with Brewe & Hamrock's (1977) ellipticity
+        and elliptic integrals, and the two in series, 1/k_c^(2/3) = 1/k_i^(2/3) +
+        1/k_o^(2/3)."""
+        r = 0.5e-3 * self.ball_mm
+        inv_ry = 1.0 / r - 1.0 / (self.groove_ratio * 2.0 * r)
+        ro, ri = self.race_radii()
+        e_prime = STEEL_E / (1.0 - STEEL_NU**2)
+        k = [_hertz(1.0 / r + 1.0 / ri, inv_ry, e_prime),
+             _hertz(1.0 / r - 1.0 / ro, inv_ry, e_prime)]
+        return k[0], k[1], (k[0] ** (-2 / 3) + k[1] ** (-2 / 3)) ** -1.5
+
+    def problem(self) -> str:
+        """What makes the geometry impossible, in words ("" when none)."""
+        if self.balls < 3:
+            return f"{self.balls} balls: a bearing needs at least 3"
+        if not 0.0 < self.ball_mm < 0.5 * self.pitch_mm:
+            return (f"a {self.ball_mm:g} mm ball on a {self.pitch_mm:g} mm pitch circle: the "
+                    "ball must be smaller than the pitch radius")
+        if self.balls * self.ball_mm >= math.pi * self.pitch_mm:
+            return (f"{self.balls} balls of {self.ball_mm:g} mm do not fit on a "
+                    f"{self.pitch_mm:g} mm pitch circle ({math.pi * self.pitch_mm:.4g} mm)")
+        if not self.groove_ratio > 0.5:
+            return "the groove radius must exceed the ball's"
+        return ""
+
+
+def _hertz(inv_rx: float, inv_ry: float, e_prime: float) -> float:
+    """The point contact's constant K (N/m^1.5), Q = K delta^1.5, of curvature sums
+    1/R_x and 1/R_y (1/m; R_y >= R_x) and reduced modulus E' (Pa): K = pi k E'
+    sqrt(2 E R / (9 F^3)), Hamrock & Dowson's deflection inverted."""
+    rx, ry = 1.0 / inv_rx, 1.0 / inv_ry
+    alpha = ry / rx
+    k = 1.0339 * alpha**0.636
+    e_int = 1.0003 + 0.5968 / alpha
+    f_int = 1.5277 + 0.6023 * math.log(alpha)
+    radius = 1.0 / (inv_rx + inv_ry)
+    return math.pi * k * e_prime * math.sqrt(2.0 * e_int * radius / (9.0 * f_int**3))
+
+
+def max_drop(half_width: float, depth: float, radius: float) -> float:
+    """How deep a body of relative radius ``radius`` (m) sinks into a gap of half width
+    ``half_width`` and depth ``depth`` (m) that it bridges: the chord's sag, or the
+    depth."""
+    e = min(half_width, radius)
+    return min(depth, radius - math.sqrt(radius * radius - e * e))
+
+
+# cos and sin on [-pi/4, pi/4]: Taylor coefficients to x^14 and x^13, below 1e-16 there
+_COS = (1.0, -1 / 2, 1 / 24, -1 / 720, 1 / 40320, -1 / 3628800, 1 / 479001600,
+        -1 / 87178291200)
+_SIN = (1.0, -1 / 6, 1 / 120, -1 / 5040, 1 / 362880, -1 / 39916800, 1 / 6227020800)
+HALF_PI = 0.5 * np.pi
+
+
+@kernel(inline=True)
+def cos_sin(a):
+    """(cos a, sin a): by quadrant and two polynomials, to 2e-16 for |a| up to 1e6 rad
+    (the reduction's rounding: 1e-16 of a), 2.5 times faster than the library's
+    sincos in the right-hand side."""
+    q = np.floor(a / HALF_PI + 0.5)
+    x = a - q * HALF_PI
+    x2 = x * x
+    c = _COS[0] + x2 * (_COS[1] + x2 * (_COS[2] + x2 * (_COS[3] + x2 * (
+        _COS[4] + x2 * (_COS[5] + x2 * (_COS[6] + x2 * _COS[7]))))))
+    s = x * (_SIN[0] + x2 * (_SIN[1] + x2 * (_SIN[2] + x2 * (_SIN[3] + x2 * (
+        _SIN[4] + x2 * (_SIN[5] + x2 * _SIN[6]))))))
+    k = int(q - 4.0 * np.floor(q / 4.0))
+    if k == 0:
+        return c, s
+    if k == 1:
+        return -s, c
+    if k == 2:
+        return -c, -s
+    return s, -c
+
+
+@kernel(inline=True)
+def _wrap(x):
+    """x in [-pi, pi)."""
+    return x - TWO_PI * np.floor((x + np.pi) / TWO_PI)
+
+
+@kernel(inline=True)
+def _edge_drop(arc, half, depth, radius):
+    """The drop (m) of a body of relative radius ``radius`` over a gap of half width
+    ``half`` (m), at ``arc`` (m) from the gap's centre: it pivots on the entry edge, then
+    on the exit edge (the nearer one), never deeper than ``depth``."""
+    a = abs(arc)
+    if a >= half:
+        return 0.0
+    e = min(half - a, radius)
+    return min(depth, radius - np.sqrt(radius * radius - e * e))
+
+
+@kernel(inline=True)
+def defect_drop(cage, theta_s, b, k):
+    """(ball, drop): the ball over the defect (-1 for none) and how far its contact
+    opens (m), for cage angle ``cage`` and shaft angle ``theta_s`` (rad)."""
+    kind = b[k, B.DEFECT]
+    if kind == BALL:
+        spin = b[k, B.SPIN] * (cage - b[k, B.PHI0]) + b[k, B.ANGLE]
+        rb = b[k, B.RB]
+        drop = (_edge_drop(_wrap(spin) * rb, b[k, B.HALF_W], b[k, B.DEPTH], b[k, B.RXO])
+                + _edge_drop(_wrap(spin - np.pi) * rb, b[k, B.HALF_W], b[k, B.DEPTH], b[k, B.RXI]))
+        return 0, drop
+    where = b[k, B.ANGLE] + (theta_s if kind == INNER else 0.0)
+    pitch = TWO_PI / b[k, B.Z]
+    rel = _wrap(where - cage)
+    j = int(np.floor(rel / pitch + 0.5))
+    off = rel - j * pitch
+    if j < 0:
+        j += int(b[k, B.Z])
+    radius = b[k, B.RI] if kind == INNER else b[k, B.RO]
+    rx = b[k, B.RXI] if kind == INNER else b[k, B.RXO]
+    return j, _edge_drop(off * radius, b[k, B.HALF_W], b[k, B.DEPTH], rx)
+
+
+@kernel(inline=True)
+def ball_force(x, y, cage, theta_s, b, k):
+    """(fx, fy) (N): the balls' force on the journal at (x, y) (m) from the housing's
+    centre, summed over the balls in contact (the load zone).
+
+    The displacement is turned into the cage's frame once, and each ball's angle there
+    read from the row's table (B_TABLE): the balls are independent of each other, and the
+    processor overlaps them; two partial sums, even and odd balls, halve the chain of
+    additions. The balls out of contact skip their square root (which ball is in contact
+    changes once per ball pass, so the branch predicts well)."""
+    c, s = cos_sin(cage)
+    xc = x * c + y * s  # the displacement in the cage's frame
+    yc = y * c - x * s
+    kc = b[k, B.KC]
+    cr = b[k, B.CR]
+    jd = -1
+    drop = 0.0
+    if b[k, B.DEFECT] > 0.5:
+        jd, drop = defect_drop(cage, theta_s, b, k)
+    z = int(b[k, B.Z])
+    ax, ay, bx, by = 0.0, 0.0, 0.0, 0.0
+    for j in range(0, z - 1, 2):
+        cj, sj = b[k, B_TABLE + j], b[k, B_TABLE + MAX_BALLS + j]
+        ck, sk = b[k, B_TABLE + j + 1], b[k, B_TABLE + MAX_BALLS + j + 1]
+        dj = xc * cj + yc * sj - cr - (drop if j == jd else 0.0)
+        dk = xc * ck + yc * sk - cr - (drop if j + 1 == jd else 0.0)
+        if dj > 0.0:
+            fj = kc * dj * np.sqrt(dj)
+            ax += fj * cj
+            ay += fj * sj
+        if dk > 0.0:
+            fk = kc * dk * np.sqrt(dk)
+            bx += fk * ck
+            by += fk * sk
+    if z % 2 == 1:
+        j = z - 1
+        cj, sj = b[k, B_TABLE + j], b[k, B_TABLE + MAX_BALLS + j]
+        dj = xc * cj + yc * sj - cr - (drop if j == jd else 0.0)
+        if dj > 0.0:
+            fj = kc * dj * np.sqrt(dj)
+            ax += fj * cj
+            ay += fj * sj
+    fxc = ax + bx  # in the cage's frame, then back
+    fyc = ay + by
+    return -(fxc * c - fyc * s), -(fyc * c + fxc * s)
+
+
+@kernel(inline=True)
+def slip_rate(theta_s, omega_s, b, k, cache):
+    """d(lag)/dt (rad/s) of bearing k's cage: it runs at FTF omega_s (1 + eps), eps the
+    relative slip, drawn per shaft revolution (counter-based, keyed by the revolution) and
+    linear in the shaft's angle between revolutions. ``cache`` (2 x 3) holds per bearing
+    the last revolution's index and its two draws: a pure function of the angle,
+    cached."""
+    sigma = b[k, B.SLIP]
+    if sigma == 0.0:
+        return 0.0
+    rev = abs(theta_s) / TWO_PI
+    n = np.floor(rev)
+    if cache[k, 0] != n:
+        cache[k, 0] = n
+        cache[k, 1] = normal_at(b[k, B.SEED], CAGE_SLIP, n)
+        cache[k, 2] = normal_at(b[k, B.SEED], CAGE_SLIP, n + 1.0)
+    frac = rev - n
+    eps = sigma * (cache[k, 1] + frac * (cache[k, 2] - cache[k, 1]))
+    return b[k, B.CAGE] * omega_s * eps
+
+
+@kernel(inline=True)
+def support_rates(y, body, theta_s, omega_s, qx, qy, g, inv_m, b, cache, dydt):
+    """The ``ball`` supports of one body (0 pinion, 1 gear) into dydt: the body's lateral
+    accelerations under the applied forces (qx, qy) (N) less its shaft's, its journal's
+    rates and accelerations between the shaft and the balls, and its cage's lag rate.
+    theta_s, omega_s: the shaft's angle (rad) and speed (rad/s), counter-clockwise."""
+    i = 3 * body
+    jx = J_POS + 2 * body
+    jv = J_VEL + 2 * body
+    kj = b[body, B.KJ]
+    cs = b[body, B.CS]
+    sx = kj * (y[i] - y[jx]) + cs * (y[7 + i] - y[jv])
+    sy = kj * (y[i + 1] - y[jx + 1]) + cs * (y[8 + i] - y[jv + 1])
+    cage = b[body, B.PHI0] + b[body, B.CAGE] * theta_s + y[LAG + body]
+    fx, fy = ball_force(y[jx], y[jx + 1], cage, theta_s, b, body)
+    dydt[7 + i] = (qx - sx) * inv_m
+    dydt[8 + i] = (qy - sy) * inv_m - g
+    dydt[jx] = y[jv]
+    dydt[jx + 1] = y[jv + 1]
+    dydt[jv] = (sx + fx - b[body, B.CB] * y[jv]) * b[body, B.INV_MJ]
+    dydt[jv + 1] = (sy + fy - b[body, B.CB] * y[jv + 1]) * b[body, B.INV_MJ] - g
+    dydt[LAG + body] = slip_rate(theta_s, omega_s, b, body, cache)
+
+
+@kernel(inline=True)
+def housing_force(y, body, theta_s, b):
+    """(fx, fy) (N): the force ``body``'s bearing passes to the housing, the balls' and
+    the contact's damping, at state y."""
+    jx = J_POS + 2 * body
+    jv = J_VEL + 2 * body
+    cage = b[body, B.PHI0] + b[body, B.CAGE] * theta_s + y[LAG + body]
+    fx, fy = ball_force(y[jx], y[jx + 1], cage, theta_s, b, body)
+    return -fx + b[body, B.CB] * y[jv], -fy + b[body, B.CB] * y[jv + 1]
+
+
+@kernel
+def housing_forces(rows: np.ndarray, pinion_angle: np.ndarray, gear_angle: np.ndarray,
+                   b: np.ndarray, out: np.ndarray) -> None:
+    """Each output row's bearing forces on the housing (N; out (n, 4): the pinion's x, y,
+    the gear's x, y), from its state row and the shafts' angles (rad; the gear's
+    clockwise, as its channel)."""
+    for r in range(rows.shape[0]):
+        out[r, 0], out[r, 1] = housing_force(rows[r], 0, pinion_angle[r], b)
+        out[r, 2], out[r, 3] = housing_force(rows[r], 1, -gear_angle[r], b)
+
+
+def static_load(row: np.ndarray, force: np.ndarray, cage: float = 0.0,
+                tol: float = 1e-9) -> np.ndarray:
+    """The journal's displacement (m, (2,)) at which the balls carry ``force`` (N, (2,),
+    the load pushing the journal), the cage at ``cage`` (rad), the shaft at 0: Newton's
+    method from the Stribeck estimate."""
+    f = np.asarray(force, dtype=float)
+    mag = float(np.hypot(*f))
+    if mag == 0.0:
+        return np.zeros(2)
+    z = row[B.Z]
+    delta = (4.37 * mag / z / row[B.KC]) ** (2 / 3)  # Stribeck: the top ball's share
+    u = f / mag * (delta + row[B.CR])
+    for _ in range(100):
+        fx, fy = ball_force(u[0], u[1], cage, 0.0, row[None, :], 0)
+        r = np.array([fx, fy]) + f
+        jac = _stiffness(u, cage, row)
+        step = np.linalg.solve(jac, r)
+        u = u + step
+        if np.max(np.abs(step)) < tol * 1e-3:
+            return u
+    raise ArithmeticError("the bearing's static load did not converge")
+
+
+def _stiffness(u: np.ndarray, cage: float, row: np.ndarray) -> np.ndarray:
+    """The balls' tangent stiffness at journal displacement u (N/m, 2 x 2)."""
+    k = np.zeros((2, 2))
+    z = int(row[B.Z])
+    for j in range(z):
+        a = cage + TWO_PI * j / z
+        e = np.array([math.cos(a), math.sin(a)])
+        delta = float(u @ e) - row[B.CR]
+        if delta > 0.0:
+            k += 1.5 * row[B.KC] * math.sqrt(delta) * np.outer(e, e)
+    if not np.any(k):
+        k = np.eye(2) * row[B.KC] * 1e-6
+    return k
+
+
+def stiffness_at(row: np.ndarray, force: np.ndarray) -> tuple[float, float]:
+    """(secant, tangent) radial stiffness (N/m) of a bearing under ``force`` (N, (2,)),
+    along the force."""
+    cage = float(row[B.PHI0])
+    u = static_load(row, force, cage)
+    mag = float(np.hypot(*force))
+    e = np.asarray(force) / mag
+    secant = mag / float(u @ e)
+    return secant, float(e @ _stiffness(u, cage, row) @ e)

@@ -1,0 +1,187 @@
+"""The ball support model (issue 38): its bearing table and fault frequencies, its Hertz
+contact, its chunk invariance, its refusals, and the defects' lines in the envelope
+spectrum of the pinion bearing's accelerometer at the catalogue frequencies."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gear_vib_node.config.params import Params
+from gear_vib_node.dsp.envelope import best_band, line_db, squared_envelope_spectrum
+from gear_vib_node.errors import ParamError
+from gear_vib_node.measurement.chain import SensorChain
+from gear_vib_node.model.ball_supports import bearing_of
+from gear_vib_node.model.bearing import stiffness_at
+from gear_vib_node.model.bearing_table import ROWS, TABLE
+from gear_vib_node.model.packing import pack
+from gear_vib_node.model.slots import HOUSING, LAG, N_STATE_BALL, B
+from gear_vib_node.numerics.simulation import Simulation
+
+BALL = {"supports.bearing_model": "ball"}
+SPEED_RPM = 1500.0
+
+
+@pytest.mark.parametrize("designation, bpfi, bpfo, ftf, two_bsf", [
+    ("6205", 5.4152, 3.5848, 0.39828, 4.7135),  # CWRU's drive-end table
+    ("6203", 4.9469, 3.0530, 0.3817, 3.9874),  # CWRU's fan-end table
+])
+def test_fault_frequencies_are_cwru_s(designation, bpfi, bpfo, ftf, two_bsf):
+    f = TABLE[designation].bearing.frequencies()
+    assert f["bpfi"] == pytest.approx(bpfi, abs=2e-4)
+    assert f["bpfo"] == pytest.approx(bpfo, abs=2e-4)
+    assert f["ftf"] == pytest.approx(ftf, abs=2e-4)
+    assert 2 * f["bsf"] == pytest.approx(two_bsf, abs=5e-4)
+
+
+def test_every_row_is_a_possible_bearing_with_a_source():
+    names = [r.designation for r in ROWS]
+    for series in ("62", "63"):
+        assert all(f"{series}{i:02d}" in names for i in range(11))
+    for r in ROWS:
+        assert not r.bearing.problem(), r.designation
+        assert r.bore_mm < r.bearing.pitch_mm < r.outside_mm
+        assert r.source
+
+
+def test_contact_constant_is_the_two_races_in_series():
+    ki, ko, kc = TABLE["6205"].bearing.contact_constants()
+    assert kc == pytest.approx((ki ** (-2 / 3) + ko ** (-2 / 3)) ** -1.5)
+    assert 5e9 < kc < 2e10  # Harris: of order 1e10 N/m^1.5 for a 8 mm ball
+    assert ki < ko  # the convex inner race conforms less: a stiffer point
+
+
+def test_zero_clearance_bearing_is_hertzian_as_a_whole():
+    """Without clearance every ball's deflection is u cos(phi): F grows as u^1.5, so the
+    tangent stiffness is 1.5 times the secant one; a clearance makes it stiffen more."""
+    params = Params.resolve(overrides={**BALL, "bearing.clearance_um": 0.0})
+    row = pack(params).bearings[0]
+    secant, tangent = stiffness_at(row, np.array([0.0, -1000.0]))
+    assert tangent / secant == pytest.approx(1.5, rel=1e-6)
+    loose = pack(params.updated({"bearing.clearance_um": 20.0})).bearings[0]
+    secant2, tangent2 = stiffness_at(loose, np.array([0.0, -1000.0]))
+    assert tangent2 / secant2 > 1.6 and secant2 < secant
+
+
+def test_overrides_replace_the_row():
+    params = Params.resolve(overrides={**BALL, "bearing.pinion_balls": 12,
+                                       "bearing.pinion_ball_mm": 6.0})
+    b = bearing_of(params, "pinion")
+    assert (b.balls, b.ball_mm, b.pitch_mm) == (12, 6.0, 39.04)
+
+
+@pytest.mark.parametrize("overrides, message", [
+    ({"fault.bearing_location": "outer", "fault.bearing_defect_mm": 0.3},
+     "needs supports.bearing_model ball"),
+    ({**BALL, "fault.bearing_location": "inner", "fault.bearing_defect_mm": 8.0},
+     "as wide as the pinion's balls"),
+    ({**BALL, "bearing.gear_balls": 40}, "do not fit"),
+    ({**BALL, "bearing.pinion_ball_mm": 30.0}, "smaller than the pitch radius"),
+])
+def test_bad_bearings_are_refused_naming_the_key(overrides, message):
+    with pytest.raises(ParamError, match=message) as err:
+        Params.resolve(overrides=overrides)
+    assert "\n" not in str(err.value)
+
+
+def test_linear_supports_keep_their_state():
+    sim = Simulation(Params.resolve())
+    assert sim.state.y.size == 14
+    assert sim.run_for(0.001).states.shape[1] == 14
+
+
+def test_ball_run_is_the_same_however_it_is_cut():
+    """Defect, cage slip and housing forces: one chunk against three, to the bit."""
+    params = Params.resolve(overrides={
+        **BALL, "operating.speed_rpm": SPEED_RPM, "fault.bearing_location": "inner",
+        "fault.bearing_defect_mm": 0.356, "fault.bearing_slip": 0.02})
+    whole = Simulation(params).run_samples(3000)
+    cut = Simulation(params)
+    parts = [cut.run_samples(n) for n in (1000, 1, 1999)]
+    assert whole.states.shape[1] == N_STATE_BALL + 4
+    np.testing.assert_array_equal(whole.states, np.vstack([c.states for c in parts]))
+    np.testing.assert_array_equal(whole.values, np.vstack([c.values for c in parts]))
+    assert np.any(whole.states[:, LAG] != 0.0)  # the cage slipped
+
+
+def test_without_slip_the_cage_keeps_its_angle():
+    params = Params.resolve(overrides={**BALL, "fault.bearing_slip": 0.0})
+    chunk = Simulation(params).run_samples(2000)
+    assert np.all(chunk.states[:, LAG:LAG + 2] == 0.0)
+
+
+def test_static_start_carries_the_load():
+    """At rest the bearings carry each body's share of the mesh force and the weights:
+    the housing forces at t = 0 balance them (within the start's ringing)."""
+    params = Params.resolve(overrides=BALL)
+    m = pack(params)
+    sim = Simulation(params)
+    first = sim.run_samples(1).states[0]
+    load = np.hypot(*first[HOUSING:HOUSING + 2])
+    weights = 9.80665 * (params["mass.pinion_kg"] + m.bearings[0, B.MJ])
+    assert 0.5 * 1862 < load < 1862 + weights + 50  # the nominal mesh force is 1862 N
+
+
+def _envelope_lines(location: str) -> tuple[np.ndarray, np.ndarray]:
+    """The squared-envelope spectrum of the pinion bearing's accelerometer, 1500 rpm, a
+    0.356 mm defect (none: healthy), 2 s after a 0.3 s start."""
+    over = {**BALL, "operating.speed_rpm": SPEED_RPM, "sensor.locations": [
+        "pinion_bearing.y"]}
+    if location != "none":
+        over.update({"fault.bearing_location": location, "fault.bearing_defect_mm": 0.356})
+    params = Params.resolve(overrides=over)
+    sim, chain = Simulation(params), SensorChain.of(params)
+    start = sim.run_for(0.3)
+    chain.process(start.first_index, start.states, start.values)
+    chunk = sim.run_for(2.0)
+    x = chain.process(chunk.first_index, chunk.states, chunk.values).table[:, 1]
+    band = best_band(x, chain.rate_hz, min_hz=2000.0, max_hz=0.4 * chain.rate_hz)
+    return squared_envelope_spectrum(x, chain.rate_hz, band)
+
+
+@pytest.fixture(scope="module")
+def healthy():
+    return _envelope_lines("none")
+
+
+@pytest.mark.parametrize("location, order, sidebands", [
+    ("outer", "bpfo", ()),
+    ("inner", "bpfi", (-1.0, 1.0)),
+])
+def test_defect_lines_stand_at_the_catalogue_frequency(location, order, sidebands, healthy):
+    f, a = _envelope_lines(location)
+    fh, ah = healthy
+    fr = SPEED_RPM / 60.0
+    line = TABLE["6205"].bearing.frequencies()[order] * fr
+    for h in (1, 2):
+        db, at = line_db(f, a, h * line)
+        assert abs(at - h * line) <= 0.015 * h * line
+        assert db > 15.0, (h, db)
+    # over the healthy bearing's, which has a ball-pass line of its own
+    peak = a[np.argmin(np.abs(f - line))]
+    assert peak > 3.0 * ah[np.argmin(np.abs(fh - line))]
+    for side in sidebands:
+        db, _ = line_db(f, a, line + side * fr)
+        assert db > 15.0, (side, db)
+
+
+def test_bearings_command_prints_the_frequencies():
+    out = subprocess.run([sys.executable, "-m", "gear_vib_node", "bearings", "--set",
+                          "operating.speed_rpm=1500"], capture_output=True, text=True,
+                         check=True).stdout
+    assert "BPFO      3.5848     89.62" in out
+    assert "6208" in out
+
+
+def test_bearings_doc_holds_the_table():
+    from pathlib import Path
+
+    from gear_vib_node.model.bearing_table import markdown_table
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "BEARINGS.md").read_text()
+    section = text.split("<!-- bearing-table:begin -->\n")[1].split(
+        "<!-- bearing-table:end -->")[0]
+    assert section.strip() == markdown_table().strip()
