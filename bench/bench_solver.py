@@ -31,7 +31,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from gear_vib_node.config.params import Params
 from gear_vib_node.numerics.simulation import Simulation
-from gear_vib_node.model.equations import N_AUX, evaluate, pack, workspace
+from gear_vib_node.model.equations import evaluate, workspace
+from gear_vib_node.model.packing import pack
+from gear_vib_node.model.slots import N_AUX
 
 duration, fs = float(sys.argv[1]), float(sys.argv[2])
 sim = Simulation(Params.resolve())
