@@ -14,9 +14,8 @@ from gear_vib_node.config.params import Params
 from gear_vib_node.dsp.envelope import best_band, line_db, squared_envelope_spectrum
 from gear_vib_node.errors import ParamError
 from gear_vib_node.measurement.chain import SensorChain
-from gear_vib_node.model.ball_supports import bearing_of
 from gear_vib_node.model.bearing import stiffness_at
-from gear_vib_node.model.bearing_table import ROWS, TABLE
+from gear_vib_node.model.bearing_table import ROWS, TABLE, bearing_of
 from gear_vib_node.model.packing import pack
 from gear_vib_node.model.slots import HOUSING, LAG, N_STATE_BALL, B
 from gear_vib_node.numerics.simulation import Simulation

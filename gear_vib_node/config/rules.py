@@ -15,7 +15,7 @@ from gear_vib_node.contract.channels import sensor_columns
 from gear_vib_node.contract.topics import load_topics, waveform_choices
 from gear_vib_node.errors import ParamError, shorten
 from gear_vib_node.model import faults
-from gear_vib_node.model.ball_supports import bearing_of
+from gear_vib_node.model.bearing_table import bearing_of
 from gear_vib_node.model.damage import GEARS
 
 MAX_FRACTAL_WAVES = 200  # waves per mesh cycle the solver must still resolve

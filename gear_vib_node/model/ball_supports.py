@@ -17,17 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from gear_vib_node.errors import ParamError
 from gear_vib_node.model import faults
-from gear_vib_node.model.bearing import (
-    BALL,
-    INNER,
-    OUTER,
-    BallBearing,
-    max_drop,
-    stiffness_at,
-)
-from gear_vib_node.model.bearing_table import TABLE
+from gear_vib_node.model.bearing import BALL, INNER, OUTER, stiffness_at
+from gear_vib_node.model.bearing_geometry import BallBearing, max_drop
+from gear_vib_node.model.bearing_table import TABLE, bearing_of
 from gear_vib_node.model.damage import GEARS
 from gear_vib_node.model.slots import (
     B_TABLE,
@@ -40,22 +33,6 @@ from gear_vib_node.model.slots import (
 
 Values = Mapping[str, Any]
 DEFECT_CODES = {"outer": OUTER, "inner": INNER, "ball": BALL}
-OVERRIDES = ("balls", "ball_mm", "pitch_mm")
-
-
-def bearing_of(params: Values, body: str) -> BallBearing:
-    """``body``'s bearing: its designation's ball set, with the override keys that are
-    set (non-zero) in its place; ParamError naming the key when it cannot be."""
-    row = TABLE[params[f"bearing.{body}"]].bearing
-    given = {name: params[f"bearing.{body}_{name}"] for name in OVERRIDES}
-    bearing = BallBearing(
-        int(given["balls"]) or row.balls, given["ball_mm"] or row.ball_mm,
-        given["pitch_mm"] or row.pitch_mm, params[f"bearing.{body}_contact_deg"])
-    problem = bearing.problem()
-    if problem:
-        key = next((f"bearing.{body}_{n}" for n in OVERRIDES if given[n]), f"bearing.{body}")
-        raise ParamError(f"{key}: {params[key]}: {problem}")
-    return bearing
 
 
 def static_loads(p: np.ndarray, journal_kg: tuple[float, float]) -> np.ndarray:

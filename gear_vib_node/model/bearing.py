@@ -16,109 +16,16 @@ compiled forces. model/packing.py reads the keys and fills the rows (model/slots
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from gear_vib_node.jit import kernel
-from gear_vib_node.model.randomness import CAGE_SLIP, normal_at
+from gear_vib_node.model.hashed_normal import normal_at
+from gear_vib_node.model.randomness import CAGE_SLIP
 from gear_vib_node.model.slots import B_TABLE, J_POS, J_VEL, LAG, MAX_BALLS, B
 
-STEEL_E = 2.08e11  # Pa, bearing steel (AISI 52100)
-STEEL_NU = 0.3
-GROOVE_RATIO = 0.52  # raceway groove radius / ball diameter, both races (Harris: 0.515-0.53)
 OUTER, INNER, BALL = 1, 2, 3  # the defect codes of B.DEFECT
 TWO_PI = 2.0 * np.pi
-
-
-@dataclass(frozen=True)
-class BallBearing:
-    """A deep-groove ball bearing's ball set: Z balls of ``ball_mm`` on a pitch circle of
-    ``pitch_mm`` at contact angle ``contact_deg``, raceway grooves of ``groove_ratio``
-    times the ball's diameter."""
-
-    balls: int
-    ball_mm: float
-    pitch_mm: float
-    contact_deg: float = 0.0
-    groove_ratio: float = GROOVE_RATIO
-
-    @property
-    def ratio(self) -> float:
-        """d cos(alpha) / D."""
-        return self.ball_mm * math.cos(math.radians(self.contact_deg)) / self.pitch_mm
-
-    def frequencies(self) -> dict[str, float]:
-        """The fault frequencies per shaft revolution (orders): the cage (FTF), the ball
-        passes on the outer and the inner race (BPFO, BPFI) and the ball's spin (BSF; a
-        ball defect strikes the races at 2 BSF)."""
-        r = self.ratio
-        z = self.balls
-        return {"ftf": 0.5 * (1.0 - r), "bpfo": 0.5 * z * (1.0 - r),
-                "bpfi": 0.5 * z * (1.0 + r),
-                "bsf": self.pitch_mm / (2.0 * self.ball_mm) * (1.0 - r * r)}
-
-    def race_radii(self) -> tuple[float, float]:
-        """The outer and the inner race's radius at the contact (m)."""
-        d, dp = self.ball_mm * 1e-3, self.pitch_mm * 1e-3
-        c = math.cos(math.radians(self.contact_deg))
-        return 0.5 * (dp + d * c), 0.5 * (dp - d * c)
-
-    def relative_radii(self) -> tuple[float, float]:
-        """The ball's and each race's relative radius in the rolling direction (m), outer
-        then inner: how deep a ball sinks into a gap of the race (or a race into a gap of
-        the ball) that it bridges."""
-        r = 0.5e-3 * self.ball_mm
-        ro, ri = self.race_radii()
-        return 1.0 / (1.0 / r - 1.0 / ro), 1.0 / (1.0 / r + 1.0 / ri)
-
-    def contact_constants(self) -> tuple[float, float, float]:
-        """(k_i, k_o, k_c) (N/m^1.5): each race's Hertz point-contact constant, Q =
-        k delta^1.5, from its curvature sums with Brewe & Hamrock's (1977) ellipticity
-        and elliptic integrals, and the two in series, 1/k_c^(2/3) = 1/k_i^(2/3) +
-        1/k_o^(2/3)."""
-        r = 0.5e-3 * self.ball_mm
-        inv_ry = 1.0 / r - 1.0 / (self.groove_ratio * 2.0 * r)
-        ro, ri = self.race_radii()
-        e_prime = STEEL_E / (1.0 - STEEL_NU**2)
-        k = [_hertz(1.0 / r + 1.0 / ri, inv_ry, e_prime),
-             _hertz(1.0 / r - 1.0 / ro, inv_ry, e_prime)]
-        return k[0], k[1], (k[0] ** (-2 / 3) + k[1] ** (-2 / 3)) ** -1.5
-
-    def problem(self) -> str:
-        """What makes the geometry impossible, in words ("" when none)."""
-        if self.balls < 3:
-            return f"{self.balls} balls: a bearing needs at least 3"
-        if not 0.0 < self.ball_mm < 0.5 * self.pitch_mm:
-            return (f"a {self.ball_mm:g} mm ball on a {self.pitch_mm:g} mm pitch circle: the "
-                    "ball must be smaller than the pitch radius")
-        if self.balls * self.ball_mm >= math.pi * self.pitch_mm:
-            return (f"{self.balls} balls of {self.ball_mm:g} mm do not fit on a "
-                    f"{self.pitch_mm:g} mm pitch circle ({math.pi * self.pitch_mm:.4g} mm)")
-        if not self.groove_ratio > 0.5:
-            return "the groove radius must exceed the ball's"
-        return ""
-
-
-def _hertz(inv_rx: float, inv_ry: float, e_prime: float) -> float:
-    """The point contact's constant K (N/m^1.5), Q = K delta^1.5, of curvature sums
-    1/R_x and 1/R_y (1/m; R_y >= R_x) and reduced modulus E' (Pa): K = pi k E'
-    sqrt(2 E R / (9 F^3)), Hamrock & Dowson's deflection inverted."""
-    rx, ry = 1.0 / inv_rx, 1.0 / inv_ry
-    alpha = ry / rx
-    k = 1.0339 * alpha**0.636
-    e_int = 1.0003 + 0.5968 / alpha
-    f_int = 1.5277 + 0.6023 * math.log(alpha)
-    radius = 1.0 / (inv_rx + inv_ry)
-    return math.pi * k * e_prime * math.sqrt(2.0 * e_int * radius / (9.0 * f_int**3))
-
-
-def max_drop(half_width: float, depth: float, radius: float) -> float:
-    """How deep a body of relative radius ``radius`` (m) sinks into a gap of half width
-    ``half_width`` and depth ``depth`` (m) that it bridges: the chord's sag, or the
-    depth."""
-    e = min(half_width, radius)
-    return min(depth, radius - math.sqrt(radius * radius - e * e))
 
 
 # cos and sin on [-pi/4, pi/4]: Taylor coefficients to x^14 and x^13, below 1e-16 there
@@ -260,27 +167,34 @@ def slip_rate(theta_s, omega_s, b, k, cache):
 
 
 @kernel(inline=True)
-def support_rates(y, body, theta_s, omega_s, qx, qy, g, inv_m, b, cache, dydt):
-    """The ``ball`` supports of one body (0 pinion, 1 gear) into dydt: the body's lateral
-    accelerations under the applied forces (qx, qy) (N) less its shaft's, its journal's
-    rates and accelerations between the shaft and the balls, and its cage's lag rate.
-    theta_s, omega_s: the shaft's angle (rad) and speed (rad/s), counter-clockwise."""
-    i = 3 * body
-    jx = J_POS + 2 * body
-    jv = J_VEL + 2 * body
-    kj = b[body, B.KJ]
-    cs = b[body, B.CS]
-    sx = kj * (y[i] - y[jx]) + cs * (y[7 + i] - y[jv])
-    sy = kj * (y[i + 1] - y[jx + 1]) + cs * (y[8 + i] - y[jv + 1])
-    cage = b[body, B.PHI0] + b[body, B.CAGE] * theta_s + y[LAG + body]
-    fx, fy = ball_force(y[jx], y[jx + 1], cage, theta_s, b, body)
-    dydt[7 + i] = (qx - sx) * inv_m
-    dydt[8 + i] = (qy - sy) * inv_m - g
-    dydt[jx] = y[jv]
-    dydt[jx + 1] = y[jv + 1]
-    dydt[jv] = (sx + fx - b[body, B.CB] * y[jv]) * b[body, B.INV_MJ]
-    dydt[jv + 1] = (sy + fy - b[body, B.CB] * y[jv + 1]) * b[body, B.INV_MJ] - g
-    dydt[LAG + body] = slip_rate(theta_s, omega_s, b, body, cache)
+def support_rates(y, th1, om1, th2, om2, q, g, inv_m, b, cache, dydt):
+    """The ``ball`` supports into dydt: per body (0 pinion, 1 gear) its lateral
+    accelerations under the applied forces (q[2 body], q[2 body + 1]) (N) less its
+    shaft's, its journal's rates and accelerations between the shaft and the balls, and
+    its cage's lag rate; inv_m: the bodies' reciprocal masses (1/kg). th1, om1: the
+    pinion's angle (rad) and speed (rad/s); th2, om2: the gear's, clockwise. One call for
+    both bodies, a loop: one copy of the ball loop where the right-hand side is inlined
+    (a call per body put two copies in each of its three sites and more than doubled a
+    cold start's compile, 59 s to 139 s; not inlined at all it ran 5 % slower)."""
+    for body in range(2):
+        theta_s = th1 if body == 0 else -th2
+        omega_s = om1 if body == 0 else -om2
+        i = 3 * body
+        jx = J_POS + 2 * body
+        jv = J_VEL + 2 * body
+        kj = b[body, B.KJ]
+        cs = b[body, B.CS]
+        sx = kj * (y[i] - y[jx]) + cs * (y[7 + i] - y[jv])
+        sy = kj * (y[i + 1] - y[jx + 1]) + cs * (y[8 + i] - y[jv + 1])
+        cage = b[body, B.PHI0] + b[body, B.CAGE] * theta_s + y[LAG + body]
+        fx, fy = ball_force(y[jx], y[jx + 1], cage, theta_s, b, body)
+        dydt[7 + i] = (q[2 * body] - sx) * inv_m[body]
+        dydt[8 + i] = (q[2 * body + 1] - sy) * inv_m[body] - g
+        dydt[jx] = y[jv]
+        dydt[jx + 1] = y[jv + 1]
+        dydt[jv] = (sx + fx - b[body, B.CB] * y[jv]) * b[body, B.INV_MJ]
+        dydt[jv + 1] = (sy + fy - b[body, B.CB] * y[jv + 1]) * b[body, B.INV_MJ] - g
+        dydt[LAG + body] = slip_rate(theta_s, omega_s, b, body, cache)
 
 
 @kernel(inline=True)

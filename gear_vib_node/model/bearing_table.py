@@ -14,9 +14,12 @@ and ``_contact_deg`` from the maker's data, which override the row.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
-from gear_vib_node.model.bearing import BallBearing
+from gear_vib_node.errors import ParamError
+from gear_vib_node.model.bearing_geometry import BallBearing
 
 CWRU = "CWRU Bearing Data Center, bearing specifications (SKF {}-2RS JEM), measured"
 ESTIMATE = ("estimate: ISO 15 bore and outside diameter, pitch their mean, the series' "
@@ -85,3 +88,22 @@ def markdown_table() -> str:
             f"{f['bpfo']:.4f} | {f['bpfi']:.4f} | {f['bsf']:.4f} | "
             f"{b.contact_constants()[2]:.3g} | {r.source} |")
     return head + "\n".join(lines) + "\n"
+
+
+OVERRIDES = ("balls", "ball_mm", "pitch_mm")
+
+
+def bearing_of(params: Mapping[str, Any], body: str) -> BallBearing:
+    """``body``'s bearing: its designation's ball set (``bearing.<body>``), with the
+    override keys that are set (non-zero) in its place; ParamError naming the key when
+    it cannot be."""
+    row = TABLE[params[f"bearing.{body}"]].bearing
+    given = {name: params[f"bearing.{body}_{name}"] for name in OVERRIDES}
+    bearing = BallBearing(
+        int(given["balls"]) or row.balls, given["ball_mm"] or row.ball_mm,
+        given["pitch_mm"] or row.pitch_mm, params[f"bearing.{body}_contact_deg"])
+    problem = bearing.problem()
+    if problem:
+        key = next((f"bearing.{body}_{n}" for n in OVERRIDES if given[n]), f"bearing.{body}")
+        raise ParamError(f"{key}: {params[key]}: {problem}")
+    return bearing

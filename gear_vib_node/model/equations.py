@@ -62,16 +62,21 @@ class Workspace(NamedTuple):
     share: np.ndarray
     pts: np.ndarray
     slip: np.ndarray
+    forces: np.ndarray
+    inv_masses: np.ndarray
 
 
 def workspace() -> Workspace:
     """A fresh Workspace (one per integrator: kernels write into it). ``slip`` caches each
-    cage's slip draws (model/bearing.slip_rate): a revolution index no angle has."""
+    cage's slip draws (model/bearing.slip_rate): a revolution index no angle has;
+    ``forces`` (4) and ``inv_masses`` (2) pass the bodies' applied forces and reciprocal
+    masses to the ball supports."""
     slip = np.zeros((2, 3))
     slip[:, 0] = -1.0
     return Workspace(np.zeros((N_LINE_ROWS, MAX_LINES)), np.zeros(MAX_LINES),
                      np.zeros(MAX_LINES),
-                     np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)), slip)
+                     np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)), slip,
+                     np.zeros(4), np.zeros(2))
 
 
 @kernel(inline=True)
@@ -332,8 +337,11 @@ def rhs(t, y, m, ws, dydt, aux, channels):
         qx1, qy1, qx2, qy2 = qx + ux1, qy + uy1, ux2 - qx, uy2 - qy
     if p[P.BALL] > 0.5:  # each body on its journal, each journal on its balls
         th2 = th1 * p[P.RATIO] + u2 * p[P.INV_R2B]
-        support_rates(y, 0, th1, om1, qx1, qy1, g, m1, m.bearings, ws.slip, dydt)
-        support_rates(y, 1, -th2, -om2, qx2, qy2, g, m2, m.bearings, ws.slip, dydt)
+        q = ws.forces
+        q[0], q[1], q[2], q[3] = qx1, qy1, qx2, qy2
+        inv_m = ws.inv_masses
+        inv_m[0], inv_m[1] = m1, m2
+        support_rates(y, th1, om1, th2, om2, q, g, inv_m, m.bearings, ws.slip, dydt)
     else:
         dydt[7] = (qx1 - kxy * y[0] - p[P.CXY1] * y[7]) * m1
         dydt[8] = (qy1 - kxy * y[1] - p[P.CXY1] * y[8]) * m1 - g
