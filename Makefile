@@ -8,7 +8,7 @@ STAMP   := $(VENV)/.installed
 NETNS   := unshare -n env ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST sh -c
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test test-inner lint bench soak samples reproduce faults diagnostics layouts clean
+.PHONY: run test test-inner lint bench soak samples reproduce faults bearings diagnostics layouts clean
 
 # numba's on-disk cache tracks each kernel's own file, not the compilation policy in
 # jit.py: a policy change clears the cache
@@ -81,6 +81,10 @@ reproduce: $(KSTAMP)
 # the figures and numbers of docs/FAULTS.md (about 15 s)
 faults: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.studies.faults --out docs/figures/faults --doc docs/FAULTS.md
+
+# the figures of docs/BEARINGS.md (about 15 s)
+bearings: $(KSTAMP)
+	$(BIN)/python -m gear_vib_node.studies.bearings --out docs/figures/bearings
 
 # docs/DIAGNOSTICS.md: a dataset of healthy and cracked pinions, its indicators and a
 # baseline classifier (the dataset goes to out/diagnostics; a LocalCluster on 127.0.0.1)

@@ -184,3 +184,49 @@ def test_bearings_doc_holds_the_table():
     section = text.split("<!-- bearing-table:begin -->\n")[1].split(
         "<!-- bearing-table:end -->")[0]
     assert section.strip() == markdown_table().strip()
+
+
+@pytest.fixture(scope="module")
+def bearing_npz(tmp_path_factory):
+    """Two 1.2 s runs at 1500 rpm with the ball supports, after 0.3 s discarded (the
+    start's ringing is an impulse too): a healthy pinion bearing and one with a 0.356 mm
+    outer-race defect (.npz, every model channel)."""
+    from gear_vib_node.cli.main import main
+
+    folder = tmp_path_factory.mktemp("bearing")
+    out = {}
+    for name, extra in (("healthy", []), ("outer", [
+            "--set", "fault.bearing_location=outer", "--set", "fault.bearing_defect_mm=0.356"])):
+        path = folder / f"{name}.npz"
+        assert main(["simulate", "--duration", "1.2", "--transient", "0.3", "--out",
+                     str(path), "--quiet", "--set", "supports.bearing_model=ball", "--set",
+                     f"operating.speed_rpm={SPEED_RPM}", *extra]) == 0
+        out[name] = path
+    return out
+
+
+def test_indicators_report_the_envelope_lines(bearing_npz, tmp_path):
+    from gear_vib_node.batch.features import read_features, write_features
+    from gear_vib_node.dsp.envelope import ENVELOPE_INDICATORS
+
+    rows = {}
+    for name, path in bearing_npz.items():
+        out = tmp_path / f"{name}.csv"
+        assert write_features(path, out, "pinion", ["acc_y1"]) == 1
+        (rows[name],) = read_features(out)
+        assert set(ENVELOPE_INDICATORS) <= set(rows[name])
+    outer, healthy = rows["outer"], rows["healthy"]
+    assert float(outer["bpfo_1x_db"]) > 15.0
+    assert float(outer["bpfo_1x_db"]) > float(healthy["bpfo_1x_db"]) + 3.0
+    assert float(outer["spectral_kurtosis"]) > float(healthy["spectral_kurtosis"])
+    assert float(outer["envelope_lo_hz"]) >= 2000.0
+
+
+def test_plot_draws_the_envelope_with_the_lines(bearing_npz, tmp_path):
+    from gear_vib_node.plots.files import plot_file
+
+    paths = plot_file(bearing_npz["outer"], "envelope", tmp_path, channels=["acc_y1",
+                                                                            "acc_y2"])
+    assert [p.name for p in paths] == ["outer_envelope_acc_y1.png",
+                                       "outer_envelope_acc_y2.png"]
+    assert all(p.stat().st_size > 20_000 for p in paths)

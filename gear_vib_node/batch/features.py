@@ -2,7 +2,8 @@
 
 ``gear-vib indicators PATH --out features.csv``: for every recording (an MCAP file or
 split set, an npz) and every signal analysed, one row of ``indicators.INDICATORS``,
-computed on the revolutions of one shaft. The shaft's angle comes from the rotation
+computed on the revolutions of one shaft, and ``envelope.ENVELOPE_INDICATORS``: the
+squared-envelope lines of that shaft's bearing. The shaft's angle comes from the rotation
 channels when the file has them, else from its tachometer pulses (order tracking with a
 tachometer alone). With a manifest (or a folder holding one), each row carries the
 member's labels, so the table is ready for a classifier.
@@ -19,8 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from gear_vib_node.config.params import Params, defaults
+from gear_vib_node.dsp.envelope import ENVELOPE_INDICATORS, bearing_lines
 from gear_vib_node.dsp.indicators import INDICATORS, condition_indicators
 from gear_vib_node.errors import ParamError, UserError
+from gear_vib_node.measurement.acquisition import PASSBAND
+from gear_vib_node.model.bearing_table import bearing_of
 from gear_vib_node.recording.npz import NpzError, params_of, read_npz, require, same_length
 
 SHAFT_CHANNELS = {"pinion": ("angle_pinion", 0, "gear.teeth_pinion"),
@@ -148,11 +152,24 @@ def file_rows(path: Path, shaft: str, wanted: Sequence[str]) -> list[dict]:
                             "samples are not finite (NaN or inf); allowed finite signals")
         try:
             values = condition_indicators(x[inside], angle, mesh_order)
+            values.update(_envelope(x[inside], t[inside], angle, data.params, shaft,
+                                    name.startswith("sensor_")))
         except ValueError as exc:
             raise UserError(f"{path}: {name}: {exc}") from exc
         rows.append({"file": str(path), "signal": name, "unit": unit, "shaft": shaft,
                      **values})
     return rows
+
+
+def _envelope(x: np.ndarray, t: np.ndarray, angle: np.ndarray, params: Params,
+              shaft: str, sensor: bool) -> dict[str, float]:
+    """The envelope indicators of one signal, for the bearing of ``shaft`` (its
+    geometry from the run's parameters, its speed the mean over the signal); a sensor's
+    band no higher than its anti-alias passband."""
+    fs = 1.0 / float(np.median(np.diff(t)))
+    shaft_hz = abs(float(angle[-1] - angle[0])) / (2.0 * np.pi * float(t[-1] - t[0]))
+    orders = bearing_of(params, shaft).frequencies()
+    return bearing_lines(x, fs, shaft_hz, orders, PASSBAND * fs if sensor else None)
 
 
 def sources(path: Path) -> Iterator[tuple[Path, dict[str, str]]]:
@@ -186,7 +203,8 @@ def sources(path: Path) -> Iterator[tuple[Path, dict[str, str]]]:
 def write_features(path: Path, out: Path, shaft: str = "pinion",
                    wanted: Sequence[str] = ()) -> int:
     """The indicators of every recording under ``path`` into the CSV ``out`` (labels
-    first, then ROW_COLUMNS, then INDICATORS); returns the rows written. An indicator
+    first, then ROW_COLUMNS, INDICATORS and ENVELOPE_INDICATORS); returns the rows
+    written. An indicator
     whose unit in INDICATORS is the signal's (rms, peak) is in the row's ``unit``."""
     rows: list[dict] = []
     labels: list[str] = []
@@ -199,7 +217,7 @@ def write_features(path: Path, out: Path, shaft: str = "pinion",
             print(f"  {k}/{len(items)} recordings", file=sys.stderr, flush=True)
     if not rows:
         raise UserError(f"{path}: no recording found (done members, .mcap or .npz files)")
-    columns = [*labels, *ROW_COLUMNS, *INDICATORS]
+    columns = [*labels, *ROW_COLUMNS, *INDICATORS, *ENVELOPE_INDICATORS]
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")

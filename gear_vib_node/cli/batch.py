@@ -65,7 +65,8 @@ def _build_dataset(sub) -> None:
                      help="an existing Dask scheduler; DIR must be on a file system every "
                           "worker sees")
     ind = sub.add_parser("indicators", help="condition indicators (RMS, kurtosis, FM0, FM4, "
-                         "NA4, M6A, M8A, ER, SER) of recordings, into a CSV")
+                         "NA4, M6A, M8A, ER, SER) and the bearing's envelope lines (BPFO, "
+                         "BPFI, 2 BSF, in dB) of recordings, into a CSV")
     ind.add_argument("path", help="a recording (.mcap, .npz), a folder of them, or a "
                      "dataset's manifest.csv (its labels are copied into the rows)")
     ind.add_argument("--out", required=True, metavar="features.csv")

@@ -15,11 +15,12 @@ def _build_plot(sub) -> None:
     pl = sub.add_parser("plot", help="draw figures from an .npz, .mcap or sweep .csv")
     pl.add_argument("path")
     pl.add_argument("--what", default="all",
-                    choices=("time", "phase", "poincare", "fft", "orders", "waterfall",
-                             "bifurcation", "dte_max", "all"))
+                    choices=("time", "phase", "poincare", "fft", "orders", "envelope",
+                             "waterfall", "bifurcation", "dte_max", "all"))
     pl.add_argument("--channels", metavar="A,B,...",
-                    help="channels of the time and fft figures, the first one of the "
-                         "order map (default dte_loa), e.g. acc_y2,mesh_force")
+                    help="channels of the time, fft and envelope figures, the first one "
+                         "of the order map (default dte_loa; envelope: acc_y1), e.g. "
+                         "acc_y2,mesh_force")
     pl.add_argument("--start", type=float, metavar="S", help="from this time (s)")
     pl.add_argument("--end", type=float, metavar="S", help="up to this time (s)")
     pl.add_argument("--out", required=True, metavar="DIR")

@@ -120,8 +120,10 @@ def squared_envelope_spectrum(x: np.ndarray, fs: float, band: Band
 def line_db(freq: np.ndarray, amp: np.ndarray, at_hz: float, tolerance: float = 0.015
             ) -> tuple[float, float]:
     """(dB over the floor, frequency Hz) of the largest bin within ``tolerance``
-    (relative) of ``at_hz``; the floor is the median of the FLOOR_BINS bins either side."""
-    near = np.flatnonzero(np.abs(freq - at_hz) <= tolerance * at_hz)
+    (relative) of ``at_hz``, or within one bin where the bins are coarser (a short
+    signal); the floor is the median of the FLOOR_BINS bins either side."""
+    step = float(freq[1] - freq[0]) if freq.size > 1 else 0.0
+    near = np.flatnonzero(np.abs(freq - at_hz) <= max(tolerance * at_hz, step))
     if near.size == 0:
         raise ValueError(f"{at_hz:g} Hz: outside the spectrum (0 .. {freq[-1]:g} Hz)")
     peak = near[np.argmax(amp[near])]
@@ -129,3 +131,46 @@ def line_db(freq: np.ndarray, amp: np.ndarray, at_hz: float, tolerance: float = 
     around = np.r_[amp[lo:near[0]], amp[near[-1] + 1:hi]]
     floor = float(np.median(around)) if around.size else float(np.median(amp[1:]))
     return 20.0 * np.log10(amp[peak] / floor) if floor > 0 else np.inf, float(freq[peak])
+
+
+MIN_BAND_HZ = 2000.0  # the kurtogram's search starts here (best_band's min_hz)
+HARMONICS = (1, 2, 3)
+ENVELOPE_INDICATORS: dict[str, tuple[str, str]] = {
+    "envelope_lo_hz": ("Hz", "lower edge of the demodulated band: the kurtogram's band of "
+                             "largest spectral kurtosis above 2 kHz (Antoni 2007)"),
+    "envelope_hi_hz": ("Hz", "upper edge of that band"),
+    "spectral_kurtosis": ("1", "that band's spectral kurtosis (0 for Gaussian noise)"),
+    **{f"bpfo_{h}x_db": ("dB", f"squared-envelope line at {h} x BPFO over the floor")
+       for h in HARMONICS},
+    **{f"bpfi_{h}x_db": ("dB", f"squared-envelope line at {h} x BPFI over the floor")
+       for h in HARMONICS},
+    "bpfi_lsb_db": ("dB", "line at BPFI - 1x (the inner race's load-zone sideband)"),
+    "bpfi_usb_db": ("dB", "line at BPFI + 1x"),
+    **{f"bsf2_{h}x_db": ("dB", f"line at {h} x 2 BSF (a ball defect strikes both races)")
+       for h in HARMONICS},
+    "bsf2_lsb_db": ("dB", "line at 2 BSF - FTF (the cage carries the defect round)"),
+    "bsf2_usb_db": ("dB", "line at 2 BSF + FTF"),
+}
+
+
+def bearing_lines(x: np.ndarray, fs: float, shaft_hz: float, orders: dict[str, float],
+                  max_hz: float | None = None) -> dict[str, float]:
+    """The envelope indicators (``ENVELOPE_INDICATORS``, in order) of signal ``x`` at
+    ``fs`` (Hz) for a bearing on a shaft turning at ``shaft_hz`` (Hz) whose fault
+    orders are ``orders`` (ftf, bpfo, bpfi, bsf per revolution): the squared-envelope
+    spectrum of the kurtogram's best band in [MIN_BAND_HZ, max_hz] and its lines at BPFO,
+    BPFI with its +-1x sidebands and 2 BSF with its +-FTF sidebands, and their
+    harmonics, in dB over the spectrum's floor. ValueError when the band or a line is
+    beyond the signal."""
+    band = best_band(x, fs, min_hz=min(MIN_BAND_HZ, 0.25 * fs), max_hz=max_hz)
+    freq, amp = squared_envelope_spectrum(x, fs, band)
+    lines = {"bpfo": orders["bpfo"], "bpfi": orders["bpfi"], "bsf2": 2.0 * orders["bsf"]}
+    out = {"envelope_lo_hz": band.lo_hz, "envelope_hi_hz": band.hi_hz,
+           "spectral_kurtosis": band.kurtosis}
+    for name, order in lines.items():
+        for h in HARMONICS:
+            out[f"{name}_{h}x_db"] = line_db(freq, amp, h * order * shaft_hz)[0]
+    for name, side in (("bpfi", 1.0), ("bsf2", orders["ftf"])):
+        out[f"{name}_lsb_db"] = line_db(freq, amp, (lines[name] - side) * shaft_hz)[0]
+        out[f"{name}_usb_db"] = line_db(freq, amp, (lines[name] + side) * shaft_hz)[0]
+    return {k: float(out[k]) for k in ENVELOPE_INDICATORS}

@@ -28,7 +28,7 @@ from gear_vib_node.plots.style import (
 from gear_vib_node.plots.sweeps import _plot_sweep_files, load_sweep
 from gear_vib_node.recording.npz import read_npz, same_length
 
-SERIES_WHATS = ("time", "phase", "poincare", "fft", "orders", "all")  # .npz and .mcap
+SERIES_WHATS = ("time", "phase", "poincare", "fft", "orders", "envelope", "all")  # .npz and .mcap
 
 
 CSV_WHATS = ("bifurcation", "waterfall", "dte_max", "all")  # sweep results .csv
@@ -195,7 +195,9 @@ def plot_file(path: str | Path, what: str = "all", out_dir: str | Path | None = 
     and return the PNG paths, named ``<stem>_<what>.png``.
 
     .npz / .mcap: time, phase, poincare, fft (or all: these four), orders (the order map
-    of the first of ``channels`` against the pinion's speed: a run-up's). .csv (sweep
+    of the first of ``channels`` against the pinion's speed: a run-up's), envelope (the
+    squared-envelope spectrum of each of ``channels``, default acc_y1, with its body's
+    bearing's fault frequencies marked). .csv (sweep
     results): bifurcation (needs ``<stem>_poincare.csv``), waterfall (needs
     ``<stem>_spectra.npz``; one figure per value2 of a 2-D sweep), dte_max (DTE extremes
     and RMS against the value), or all, which skips a figure whose companion file is
@@ -263,6 +265,8 @@ def _plot_series(s: Series, what: str, out_dir: Path, name: str, method: str,
                                     quantity=c, unit=CHANNELS[c].unit))
         elif w == "orders":
             out.append(plot_order_map(s, channels[0], png, title))
+        elif w == "envelope":
+            out += _plot_envelopes(s, channels, out_dir, name, title)
         elif w == "phase":
             out.append(plot_phase(s.dte, s.dte_rate, png, title, points=points))
         elif w == "fft":
@@ -283,6 +287,38 @@ def _plot_series(s: Series, what: str, out_dir: Path, name: str, method: str,
                    else "interpolated to each mesh period boundary")
             span = (0.05 * float(np.ptp(s.dte)), 0.05 * float(np.ptp(s.dte_rate)))
             out.append(plot_poincare(points, png, f"{title}\n({how})", min_span=span))
+    return out
+
+
+ENVELOPE_DEFAULT = ("acc_y1",)  # the pinion's bearing, as the diagnostics take it
+BODY_OF_CHANNEL = {"1": "pinion", "2": "gear"}  # acc_y1: the pinion's
+
+
+def _plot_envelopes(s: Series, channels: tuple[str, ...], out_dir: Path, name: str,
+                    title: str) -> list[Path]:
+    """One squared-envelope spectrum per channel (default acc_y1), the lines of the
+    bearing of the channel's body (acc_*1 the pinion's, acc_*2 the gear's)."""
+    from gear_vib_node.config.params import Params
+    from gear_vib_node.contract.channels import CHANNELS
+    from gear_vib_node.model.bearing_table import bearing_of
+    from gear_vib_node.plots.envelope import plot_envelope
+
+    if channels == ("dte_loa",):
+        channels = ENVELOPE_DEFAULT
+    params = Params.resolve(overrides=s.params) if s.params else Params.resolve()
+    fs = 1.0 / float(np.median(np.diff(s.t)))
+    out = []
+    for c in channels:
+        body = BODY_OF_CHANNEL.get(c[-1], "pinion")
+        angle = s.channels.get(f"angle_{body}")
+        if angle is None:
+            raise ValueError(f"{s.source}: no angle_{body} channel: the shaft's speed is "
+                             "unknown; allowed a file with the rotation channels")
+        shaft_hz = abs(float(angle[-1] - angle[0])) / (2 * np.pi * float(s.t[-1] - s.t[0]))
+        out.append(plot_envelope(s.channels[c], fs, shaft_hz,
+                                 bearing_of(params, body).frequencies(),
+                                 out_dir / f"{name}_envelope_{c}.png", title, c,
+                                 CHANNELS[c].unit if c in CHANNELS else ""))
     return out
 
 
