@@ -230,3 +230,28 @@ def test_plot_draws_the_envelope_with_the_lines(bearing_npz, tmp_path):
     assert [p.name for p in paths] == ["outer_envelope_acc_y1.png",
                                        "outer_envelope_acc_y2.png"]
     assert all(p.stat().st_size > 20_000 for p in paths)
+
+
+def test_a_scenario_grows_a_defect_and_the_truth_follows(tmp_path):
+    """A defect that grows in steps (a scenario's ramp of its width): each chunk's
+    condition carries the width in force, and the journal's contact opens only once the
+    defect has a width (the housing force departs from the healthy run's)."""
+    path = tmp_path / "grow.yaml"
+    path.write_text("steps:\n  - at: 0.05\n    ramp: {fault.bearing_defect_mm: 0.356}\n"
+                    "    over: 0.1\n")
+    base = {**BALL, "operating.speed_rpm": SPEED_RPM, "fault.bearing_location": "outer"}
+    grown = Simulation(Params.resolve(overrides={**base, "scenario.file": str(path),
+                                                 "scenario.ramp_steps": 4}))
+    healthy = Simulation(Params.resolve(overrides=base))
+    chunks = [grown.run_for(0.025) for _ in range(8)]
+    rows = np.vstack([c.condition_rows() for c in chunks])
+    from gear_vib_node.contract.channels import CONDITION
+
+    width = rows[:, list(CONDITION).index("bearing_defect_mm")]
+    assert width[0] == 0.0 and width[-1] == pytest.approx(0.356)
+    assert np.all(np.diff(width) >= 0.0)
+    ref = healthy.run_for(0.2).states[:, HOUSING + 1]
+    got = np.concatenate([c.states[:, HOUSING + 1] for c in chunks])
+    before = int(0.05 * grown.fs)
+    np.testing.assert_array_equal(got[:before], ref[:before])
+    assert np.max(np.abs(got[before:] - ref[before:])) > 1.0  # N: the defect's impacts

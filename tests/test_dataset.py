@@ -96,6 +96,7 @@ def test_one_worker_gives_the_same_arrays_and_a_lost_member_is_remade(two_worker
 
 def test_the_indicators_of_a_dataset_carry_its_labels(two_workers, tmp_path):
     from gear_vib_node.batch.features import read_features, write_features
+    from gear_vib_node.dsp.envelope import ENVELOPE_INDICATORS
     from gear_vib_node.dsp.indicators import INDICATORS
 
     _, out = two_workers
@@ -104,8 +105,9 @@ def test_the_indicators_of_a_dataset_carry_its_labels(two_workers, tmp_path):
     rows = read_features(features)
     assert {r["signal"] for r in rows} == {"sensor_pinion_bearing_y", "sensor_gear_bearing_y"}
     assert all(r["unit"] == "m/s^2" and r["fault"] in ("healthy", "crack") for r in rows)
-    assert list(INDICATORS) == list(rows[0])[-len(INDICATORS):]
-    assert all(np.isfinite(float(r[k])) for r in rows for k in INDICATORS)
+    last = [*INDICATORS, *ENVELOPE_INDICATORS]  # the bearing's envelope lines follow
+    assert last == list(rows[0])[-len(last):]
+    assert all(np.isfinite(float(r[k])) for r in rows for k in last)
     # the pinion's root crack raises the pinion bearing's FM4 at each speed and seed
     by = {(r["speed_rpm"], r["seed"], r["fault"]): float(r["fm4"]) for r in rows
           if r["signal"] == "sensor_pinion_bearing_y"}

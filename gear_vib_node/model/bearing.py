@@ -22,7 +22,7 @@ import numpy as np
 from gear_vib_node.jit import kernel
 from gear_vib_node.model.hashed_normal import normal_at
 from gear_vib_node.model.randomness import CAGE_SLIP
-from gear_vib_node.model.slots import B_TABLE, J_POS, J_VEL, LAG, MAX_BALLS, B
+from gear_vib_node.model.slots import B_TABLE, HOUSING, J_POS, J_VEL, LAG, MAX_BALLS, B
 
 OUTER, INNER, BALL = 1, 2, 3  # the defect codes of B.DEFECT
 TWO_PI = 2.0 * np.pi
@@ -166,16 +166,19 @@ def slip_rate(theta_s, omega_s, b, k, cache):
     return b[k, B.CAGE] * omega_s * eps
 
 
-@kernel(inline=True)
-def support_rates(y, th1, om1, th2, om2, q, g, inv_m, b, cache, dydt):
+@kernel
+def support_rates(y, th1, om1, th2, om2, q, g, inv_m, b, cache, dydt, channels):
     """The ``ball`` supports into dydt: per body (0 pinion, 1 gear) its lateral
     accelerations under the applied forces (q[2 body], q[2 body + 1]) (N) less its
     shaft's, its journal's rates and accelerations between the shaft and the balls, and
     its cage's lag rate; inv_m: the bodies' reciprocal masses (1/kg). th1, om1: the
-    pinion's angle (rad) and speed (rad/s); th2, om2: the gear's, clockwise. One call for
-    both bodies, a loop: one copy of the ball loop where the right-hand side is inlined
-    (a call per body put two copies in each of its three sites and more than doubled a
-    cold start's compile, 59 s to 139 s; not inlined at all it ran 5 % slower)."""
+    pinion's angle (rad) and speed (rad/s); th2, om2: the gear's, clockwise. Compiled
+    once, called, for both bodies in a loop: inlined, the ball loop was compiled again in
+    each of the right-hand side's three inlined sites, and a cold start's compile took
+    87 s instead of 54 s (two calls inlined, one per body: 139 s). The call costs about
+    5 % of a ball run.
+    ``channels``: an output sample's evaluation, whose row y (wider than the state)
+    also takes each bearing's force on the housing (model/slots.HOUSING)."""
     for body in range(2):
         theta_s = th1 if body == 0 else -th2
         omega_s = om1 if body == 0 else -om2
@@ -195,28 +198,9 @@ def support_rates(y, th1, om1, th2, om2, q, g, inv_m, b, cache, dydt):
         dydt[jv] = (sx + fx - b[body, B.CB] * y[jv]) * b[body, B.INV_MJ]
         dydt[jv + 1] = (sy + fy - b[body, B.CB] * y[jv + 1]) * b[body, B.INV_MJ] - g
         dydt[LAG + body] = slip_rate(theta_s, omega_s, b, body, cache)
-
-
-@kernel(inline=True)
-def housing_force(y, body, theta_s, b):
-    """(fx, fy) (N): the force ``body``'s bearing passes to the housing, the balls' and
-    the contact's damping, at state y."""
-    jx = J_POS + 2 * body
-    jv = J_VEL + 2 * body
-    cage = b[body, B.PHI0] + b[body, B.CAGE] * theta_s + y[LAG + body]
-    fx, fy = ball_force(y[jx], y[jx + 1], cage, theta_s, b, body)
-    return -fx + b[body, B.CB] * y[jv], -fy + b[body, B.CB] * y[jv + 1]
-
-
-@kernel
-def housing_forces(rows: np.ndarray, pinion_angle: np.ndarray, gear_angle: np.ndarray,
-                   b: np.ndarray, out: np.ndarray) -> None:
-    """Each output row's bearing forces on the housing (N; out (n, 4): the pinion's x, y,
-    the gear's x, y), from its state row and the shafts' angles (rad; the gear's
-    clockwise, as its channel)."""
-    for r in range(rows.shape[0]):
-        out[r, 0], out[r, 1] = housing_force(rows[r], 0, pinion_angle[r], b)
-        out[r, 2], out[r, 3] = housing_force(rows[r], 1, -gear_angle[r], b)
+        if channels and y.size > HOUSING:  # an output row: the force on the housing too
+            y[HOUSING + 2 * body] = -fx + b[body, B.CB] * y[jv]
+            y[HOUSING + 2 * body + 1] = -fy + b[body, B.CB] * y[jv + 1]
 
 
 def static_load(row: np.ndarray, force: np.ndarray, cage: float = 0.0,
@@ -232,14 +216,24 @@ def static_load(row: np.ndarray, force: np.ndarray, cage: float = 0.0,
     delta = (4.37 * mag / z / row[B.KC]) ** (2 / 3)  # Stribeck: the top ball's share
     u = f / mag * (delta + row[B.CR])
     for _ in range(100):
-        fx, fy = ball_force(u[0], u[1], cage, 0.0, row[None, :], 0)
-        r = np.array([fx, fy]) + f
+        r = _balls_force(u, cage, row) + f
         jac = _stiffness(u, cage, row)
         step = np.linalg.solve(jac, r)
         u = u + step
         if np.max(np.abs(step)) < tol * 1e-3:
             return u
     raise ArithmeticError("the bearing's static load did not converge")
+
+
+def _balls_force(u: np.ndarray, cage: float, row: np.ndarray) -> np.ndarray:
+    """The balls' force on the journal at u (N, (2,)), healthy, in numpy: what
+    ``ball_force`` computes, for the Python side (a compiled call from Python would
+    compile the kernel once more, 10-20 s of a cold start)."""
+    z = int(row[B.Z])
+    a = cage + TWO_PI * np.arange(z) / z
+    e = np.stack([np.cos(a), np.sin(a)])
+    delta = np.clip(u @ e - row[B.CR], 0.0, None)
+    return -(e * (row[B.KC] * delta**1.5)).sum(axis=1)
 
 
 def _stiffness(u: np.ndarray, cage: float, row: np.ndarray) -> np.ndarray:

@@ -341,7 +341,8 @@ def rhs(t, y, m, ws, dydt, aux, channels):
         q[0], q[1], q[2], q[3] = qx1, qy1, qx2, qy2
         inv_m = ws.inv_masses
         inv_m[0], inv_m[1] = m1, m2
-        support_rates(y, th1, om1, th2, om2, q, g, inv_m, m.bearings, ws.slip, dydt)
+        support_rates(y, th1, om1, th2, om2, q, g, inv_m, m.bearings, ws.slip, dydt,
+                      channels)
     else:
         dydt[7] = (qx1 - kxy * y[0] - p[P.CXY1] * y[7]) * m1
         dydt[8] = (qy1 - kxy * y[1] - p[P.CXY1] * y[8]) * m1 - g

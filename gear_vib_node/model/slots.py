@@ -39,7 +39,8 @@ N_PARAM = len(P)
 J_POS, J_VEL, LAG = 14, 18, 22
 N_STATE_BALL = 24
 # With the ball supports, the output rows carry each bearing's force on the housing
-# (x, y; pinion's then gear's, N) after the state (numerics/simulation.py)
+# (x, y; pinion's then gear's, N) after the state: the channels' evaluation at each
+# output sample writes them (model/bearing.support_rates)
 HOUSING = N_STATE_BALL
 
 # Slots of one bearing's packed row (model/bearing.py, ``Packed.bearings``): its balls,
@@ -59,6 +60,12 @@ B = IntEnum("B", [
 MAX_BALLS = 60
 B_TABLE = len(B)
 N_BEARING = B_TABLE + 2 * MAX_BALLS
+
+
+def output_width(p: np.ndarray) -> int:
+    """The width of an output row of packed parameters ``p``: the state, and with the ball
+    supports each bearing's force on the housing after it (HOUSING)."""
+    return N_STATE_BALL + 4 if p[P.BALL] > 0.5 else N_STATE
 
 
 def state_size(p: np.ndarray) -> int:

@@ -26,7 +26,7 @@ import numpy as np
 from gear_vib_node.jit import kernel
 from gear_vib_node.model.equations import Workspace, evaluate, rhs, workspace
 from gear_vib_node.model.packing import Packed
-from gear_vib_node.model.slots import J_VEL, LAG, N_AUX, N_DOF, N_STATE
+from gear_vib_node.model.slots import J_VEL, LAG, N_AUX, N_DOF, N_STATE, output_width
 
 VELOCITY_SCALE = 2.0 * np.pi * 1000.0  # 1/s
 
@@ -158,7 +158,8 @@ def tolerance_vector(atol: float, n: int = N_STATE) -> np.ndarray:
 
 @kernel(inline=True)  # into advance: a call passes y_old, K and out field by field
 def _dense(x, h, y_old, K, out):
-    """Fill ``out`` with the dense-output state at fraction x in [0, 1] of a step of size h."""
+    """Fill ``out`` with the dense-output state at fraction x in [0, 1] of a step of size h
+    (its first y_old.size entries: an output row may carry more, model/slots.HOUSING)."""
     x2 = x * x
     x3 = x2 * x
     x4 = x3 * x
@@ -169,7 +170,7 @@ def _dense(x, h, y_old, K, out):
     b4 = _P[4, 0] * x + _P[4, 1] * x2 + _P[4, 2] * x3 + _P[4, 3] * x4
     b5 = _P[5, 0] * x + _P[5, 1] * x2 + _P[5, 2] * x3 + _P[5, 3] * x4
     b6 = _P[6, 0] * x + _P[6, 1] * x2 + _P[6, 2] * x3 + _P[6, 3] * x4
-    for i in range(out.size):  # stage 1 has no weight (row 1 of _P is zero)
+    for i in range(y_old.size):  # stage 1 has no weight (row 1 of _P is zero)
         acc = (K[0, i] * b0 + K[2, i] * b2 + K[3, i] * b3 + K[4, i] * b4 + K[5, i] * b5
                + K[6, i] * b6)
         out[i] = y_old[i] + h * acc
@@ -346,7 +347,7 @@ def advance_to(state: SolverState, t_out: np.ndarray, m: Packed, rtol: float,
     """
     t_out = np.ascontiguousarray(t_out, dtype=np.float64)
     n = t_out.size
-    out_y = np.empty((n, state.y.size))
+    out_y = np.empty((n, output_width(m.p)))
     out_aux = np.empty((n, N_AUX))
     status, filled = advance(t_out, state.y, state.f, state.y_old, state.K, state.scalars,
                              state.ws, m, rtol, atol_vec, max_step, out_y, out_aux,

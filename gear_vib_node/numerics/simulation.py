@@ -22,7 +22,6 @@ from gear_vib_node.config.params import Params
 from gear_vib_node.config.scenario import Action, Scenario, scenario_of
 from gear_vib_node.contract.channels import CONDITION, condition_row
 from gear_vib_node.jit import kernel
-from gear_vib_node.model.bearing import housing_forces
 from gear_vib_node.model.equations import pinion_motion
 from gear_vib_node.model.equilibrium import static_equilibrium
 from gear_vib_node.model.feasibility import check_modes
@@ -289,12 +288,7 @@ class Simulation:
         states, values = advance_to(self.state, t, self._packed, self.rtol, self.atol,
                                     self.max_step)
         if t.size:
-            self._last = (float(t[-1]), states[-1].copy())
-        if self._packed.p[P.BALL] > 0.5:  # the bearings' forces on the housing after it
-            forces = np.empty((t.size, 4))
-            housing_forces(states, values[:, OUT.ANGLE_PINION], values[:, OUT.ANGLE_GEAR],
-                           self._packed.bearings, forces)
-            states = np.hstack([states, forces])
+            self._last = (float(t[-1]), states[-1, :self.state.y.size].copy())
         return states, values
 
     # ---- the scenario ------------------------------------------------------------------
