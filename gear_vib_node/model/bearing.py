@@ -173,10 +173,11 @@ def support_rates(y, th1, om1, th2, om2, q, g, inv_m, b, cache, dydt, channels):
     shaft's, its journal's rates and accelerations between the shaft and the balls, and
     its cage's lag rate; inv_m: the bodies' reciprocal masses (1/kg). th1, om1: the
     pinion's angle (rad) and speed (rad/s); th2, om2: the gear's, clockwise. Compiled
-    once, called, for both bodies in a loop: inlined, the ball loop was compiled again in
-    each of the right-hand side's three inlined sites, and a cold start's compile took
-    87 s instead of 54 s (two calls inlined, one per body: 139 s). The call costs about
-    5 % of a ball run.
+    once and called, both bodies in one loop. Inlined, the ball loop is compiled again in
+    each of the right-hand side's three inlined sites: a cold start compiled for 87 s
+    against 54-67 s called (59 s before the ball supports; a call per body, inlined:
+    139 s), and CI's suite took 7 min 16 s against 5 min 49 s, for a ball run of 1.44x
+    the linear one against 1.53x called.
     ``channels``: an output sample's evaluation, whose row y (wider than the state)
     also takes each bearing's force on the housing (model/slots.HOUSING)."""
     for body in range(2):
