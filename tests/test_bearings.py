@@ -255,3 +255,26 @@ def test_a_scenario_grows_a_defect_and_the_truth_follows(tmp_path):
     before = int(0.05 * grown.fs)
     np.testing.assert_array_equal(got[:before], ref[:before])
     assert np.max(np.abs(got[before:] - ref[before:])) > 1.0  # N: the defect's impacts
+
+
+def test_the_bearing_dataset_example_has_cwru_s_classes(tmp_path, capsys):
+    """datasets/bearings.yaml: healthy and the three locations at CWRU's three widths and
+    three speeds, each a valid member (the dry run resolves every one)."""
+    import itertools
+    from pathlib import Path
+
+    import yaml
+
+    from gear_vib_node.cli.main import main
+    from gear_vib_node.model import faults
+
+    spec = Path(__file__).resolve().parents[1] / "datasets" / "bearings.yaml"
+    assert main(["dataset", "--spec", str(spec), "--out", str(tmp_path / "d"),
+                 "--dry-run"]) == 0
+    assert "36 members" in capsys.readouterr().out
+    doc = yaml.safe_load(spec.read_text())
+    keys = list(doc["factors"])
+    labels = {faults.label(Params.resolve(overrides={**doc["base"]["parameters"],
+                                                     **dict(zip(keys, values, strict=True))}))
+              for values in itertools.product(*doc["factors"].values())}
+    assert labels == {"healthy", "bearing_outer", "bearing_inner", "bearing_ball"}
