@@ -79,11 +79,29 @@ def test_overrides_replace_the_row():
      "as wide as the pinion's balls"),
     ({**BALL, "bearing.gear_balls": 40}, "do not fit"),
     ({**BALL, "bearing.pinion_ball_mm": 30.0}, "smaller than the pitch radius"),
+    ({**BALL, "bearing.clearance_um": 300.0}, "allowed \\[0, 200\\] um"),
+    ({**BALL, "bearing.gear_journal_kg": 0.0005}, "allowed \\[0.001, 100\\] kg"),
 ])
 def test_bad_bearings_are_refused_naming_the_key(overrides, message):
     with pytest.raises(ParamError, match=message) as err:
         Params.resolve(overrides=overrides)
     assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("extreme", [
+    {"bearing.clearance_um": 0.0}, {"bearing.clearance_um": 200.0},
+    {"bearing.pinion_journal_kg": 0.001}, {"bearing.gear_journal_kg": 100.0},
+    {"bearing.pinion_balls": 60, "bearing.pinion_ball_mm": 2.0},
+    {"fault.bearing_location": "outer", "fault.bearing_defect_mm": 7.9,
+     "fault.bearing_defect_depth_um": 10000.0, "fault.bearing_slip": 0.1},
+])
+def test_the_ranges_ends_run(extreme):
+    """Each end of the bearing keys' ranges runs, finite (a 500 um clearance, once
+    allowed, made the start's Newton step singular and then the solver underflow)."""
+    sim = Simulation(Params.resolve(overrides={**BALL, "operating.speed_rpm": SPEED_RPM,
+                                               **extreme}))
+    chunk = sim.run_for(0.01)
+    assert np.all(np.isfinite(chunk.values)) and np.all(np.isfinite(chunk.states))
 
 
 def test_linear_supports_keep_their_state():

@@ -219,7 +219,9 @@ def static_load(row: np.ndarray, force: np.ndarray, cage: float = 0.0,
     for _ in range(100):
         r = _balls_force(u, cage, row) + f
         jac = _stiffness(u, cage, row)
-        step = np.linalg.solve(jac, r)
+        # least squares: with one ball in contact (a large clearance) the stiffness has
+        # no tangential part, and the step along the load is the one that exists
+        step = np.linalg.lstsq(jac, r, rcond=None)[0]
         u = u + step
         if np.max(np.abs(step)) < tol * 1e-3:
             return u

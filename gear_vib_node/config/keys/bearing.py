@@ -31,7 +31,9 @@ def _per_body(body: str) -> tuple[Param, ...]:
               hi_open=True),
         Param(f"bearing.{body}_journal_kg", "float", DEFAULT_JOURNAL_KG[body], "kg",
               f"{name} bearing: the journal's mass, its inner ring and the shaft's end "
-              "between the shaft's spring and the balls.", lo=0.0, hi=100.0, lo_open=True),
+              "between the shaft's spring and the balls.", lo=0.001, hi=100.0,
+              why="below 1 g the journal's mode on the balls, above 50 kHz, sets the "
+                  "solver's step"),
     )
 
 
@@ -45,5 +47,7 @@ BEARINGS: tuple[Param, ...] = (
     Param("bearing.clearance_um", "float", 10.0, "um",
           "Radial internal clearance of both bearings, the shaft's total radial play in "
           "the bearing (ISO 5753-1 group N for 10-50 mm bores: 2-28 um); each ball's "
-          "contact starts at half of it.", lo=0.0, hi=500.0),
+          "contact starts at half of it.", lo=0.0, hi=200.0,
+          why="beyond C5's largest (about 0.1 mm for these bores) a journal loose by "
+              "half a millimetre rattles faster than the solver resolves"),
 )
