@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from gear_vib_node.config.params import Params, defaults
-from gear_vib_node.dsp.envelope import ENVELOPE_INDICATORS, bearing_lines
+from gear_vib_node.dsp.envelope import ENVELOPE_INDICATORS, bearing_lines, shaft_hz
 from gear_vib_node.dsp.indicators import INDICATORS, condition_indicators
 from gear_vib_node.errors import ParamError, UserError
 from gear_vib_node.measurement.acquisition import PASSBAND
@@ -167,9 +167,8 @@ def _envelope(x: np.ndarray, t: np.ndarray, angle: np.ndarray, params: Params,
     geometry from the run's parameters, its speed the mean over the signal); a sensor's
     band no higher than its anti-alias passband."""
     fs = 1.0 / float(np.median(np.diff(t)))
-    shaft_hz = abs(float(angle[-1] - angle[0])) / (2.0 * np.pi * float(t[-1] - t[0]))
     orders = bearing_of(params, shaft).frequencies()
-    return bearing_lines(x, fs, shaft_hz, orders, PASSBAND * fs if sensor else None)
+    return bearing_lines(x, fs, shaft_hz(t, angle), orders, PASSBAND * fs if sensor else None)
 
 
 def sources(path: Path) -> Iterator[tuple[Path, dict[str, str]]]:

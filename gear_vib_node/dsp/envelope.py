@@ -174,3 +174,9 @@ def bearing_lines(x: np.ndarray, fs: float, shaft_hz: float, orders: dict[str, f
         out[f"{name}_lsb_db"] = line_db(freq, amp, (lines[name] - side) * shaft_hz)[0]
         out[f"{name}_usb_db"] = line_db(freq, amp, (lines[name] + side) * shaft_hz)[0]
     return {k: float(out[k]) for k in ENVELOPE_INDICATORS}
+
+
+def shaft_hz(t: np.ndarray, angle: np.ndarray) -> float:
+    """A shaft's mean speed (Hz, revolutions per second) from its unwrapped angle (rad)
+    at times t (s), either turning sense."""
+    return abs(float(angle[-1] - angle[0])) / (2.0 * np.pi * float(t[-1] - t[0]))

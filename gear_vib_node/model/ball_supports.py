@@ -19,7 +19,7 @@ import numpy as np
 
 from gear_vib_node.model import faults
 from gear_vib_node.model.bearing import BALL, INNER, OUTER, stiffness_at
-from gear_vib_node.model.bearing_geometry import BallBearing, max_drop
+from gear_vib_node.model.bearing_geometry import BallBearing
 from gear_vib_node.model.bearing_table import TABLE, bearing_of
 from gear_vib_node.model.damage import GEARS
 from gear_vib_node.model.slots import (
@@ -85,7 +85,6 @@ def _geometry(row: np.ndarray, bearing: BallBearing, clearance_m: float) -> None
     row[B.CR] = clearance_m
     row[B.CAGE] = f["ftf"]
     row[B.SPIN] = f["bsf"] / f["ftf"]
-    row[B.STEP_C], row[B.STEP_S] = math.cos(2 * math.pi / z), math.sin(2 * math.pi / z)
     angles = 2 * np.pi * np.arange(z) / z
     row[B_TABLE:B_TABLE + z] = np.cos(angles)
     row[B_TABLE + MAX_BALLS:B_TABLE + MAX_BALLS + z] = np.sin(angles)
@@ -100,18 +99,6 @@ def _defect(row: np.ndarray, defect) -> None:
     row[B.HALF_W] = 0.5 * defect.width
     row[B.DEPTH] = defect.depth
     row[B.ANGLE] = defect.angle + (row[B.PHI0] if defect.location != "ball" else 0.0)
-
-
-def defect_drop_m(params: Values) -> float:
-    """The deepest the defect lets its ball sink (m): the chord's sag or its depth."""
-    defects = faults.bearing_defects(params)
-    if not defects:
-        return 0.0
-    (body, d), = defects.items()
-    bearing = bearing_of(params, body)
-    ro, ri = bearing.relative_radii()
-    radius = ri if d.location == "inner" else ro
-    return max_drop(0.5 * d.width, d.depth, radius)
 
 
 def frequencies(params: Values) -> list[dict[str, Any]]:

@@ -94,10 +94,3 @@ def _hertz(inv_rx: float, inv_ry: float, e_prime: float) -> float:
     radius = 1.0 / (inv_rx + inv_ry)
     return math.pi * k * e_prime * math.sqrt(2.0 * e_int * radius / (9.0 * f_int**3))
 
-
-def max_drop(half_width: float, depth: float, radius: float) -> float:
-    """How deep a body of relative radius ``radius`` (m) sinks into a gap of half width
-    ``half_width`` and depth ``depth`` (m) that it bridges: the chord's sag, or the
-    depth."""
-    e = min(half_width, radius)
-    return min(depth, radius - math.sqrt(radius * radius - e * e))

@@ -44,15 +44,14 @@ N_STATE_BALL = 24
 HOUSING = N_STATE_BALL
 
 # Slots of one bearing's packed row (model/bearing.py, ``Packed.bearings``): its balls,
-# contact constant (N/m^1.5), radial clearance (m), cage and spin ratios, the rotation
-# between neighbouring balls, ball 0's angle at t = 0, the race contact radii and the
-# relative radii a defect's edges are met with (m), the defect (DEFECT 0 none, 1 outer
-# race, 2 inner race, 3 ball; half width and depth in m, angle in rad), the cage slip
-# (relative std, seed), the journal's mass (kg) and reciprocal, the shaft's stiffness
-# (N/m) and damping (N*s/m), the contact damping (N*s/m) and the ball radius (m); then the
-# table of the balls' angles in the cage.
+# contact constant (N/m^1.5), radial clearance (m), cage and spin ratios, ball 0's angle
+# at t = 0, the race contact radii and the relative radii a defect's edges are met with
+# (m), the defect (DEFECT 0 none, 1 outer race, 2 inner race, 3 ball; half width and
+# depth in m, angle in rad), the cage slip (relative std, seed), the journal's mass (kg)
+# and reciprocal, the shaft's stiffness (N/m) and damping (N*s/m), the contact damping
+# (N*s/m) and the ball radius (m); then the table of the balls' angles in the cage.
 B = IntEnum("B", [
-    "Z", "KC", "CR", "CAGE", "SPIN", "STEP_C", "STEP_S", "PHI0", "RO", "RI", "RXO", "RXI",
+    "Z", "KC", "CR", "CAGE", "SPIN", "PHI0", "RO", "RI", "RXO", "RXI",
     "DEFECT", "HALF_W", "DEPTH", "ANGLE", "SLIP", "SEED", "MJ", "INV_MJ", "KJ", "CS", "CB",
     "RB",
 ], start=0)

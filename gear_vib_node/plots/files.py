@@ -300,6 +300,7 @@ def _plot_envelopes(s: Series, channels: tuple[str, ...], out_dir: Path, name: s
     bearing of the channel's body (acc_*1 the pinion's, acc_*2 the gear's)."""
     from gear_vib_node.config.params import Params
     from gear_vib_node.contract.channels import CHANNELS
+    from gear_vib_node.dsp.envelope import shaft_hz
     from gear_vib_node.model.bearing_table import bearing_of
     from gear_vib_node.plots.envelope import plot_envelope
 
@@ -314,8 +315,7 @@ def _plot_envelopes(s: Series, channels: tuple[str, ...], out_dir: Path, name: s
         if angle is None:
             raise ValueError(f"{s.source}: no angle_{body} channel: the shaft's speed is "
                              "unknown; allowed a file with the rotation channels")
-        shaft_hz = abs(float(angle[-1] - angle[0])) / (2 * np.pi * float(s.t[-1] - s.t[0]))
-        out.append(plot_envelope(s.channels[c], fs, shaft_hz,
+        out.append(plot_envelope(s.channels[c], fs, shaft_hz(s.t, angle),
                                  bearing_of(params, body).frequencies(),
                                  out_dir / f"{name}_envelope_{c}.png", title, c,
                                  CHANNELS[c].unit if c in CHANNELS else ""))
