@@ -164,15 +164,18 @@ def healthy():
     return _envelope_lines("none")
 
 
-@pytest.mark.parametrize("location, order, sidebands", [
-    ("outer", "bpfo", ()),
-    ("inner", "bpfi", (-1.0, 1.0)),
+@pytest.mark.parametrize("location, order, times, sidebands", [
+    ("outer", "bpfo", 1.0, ()),
+    ("inner", "bpfi", 1.0, ((None, -1.0), (None, 1.0))),  # +-1x: the shaft's speed
+    ("ball", "bsf", 2.0, ()),  # the spin line: the defect meets both races each spin
 ])
-def test_defect_lines_stand_at_the_catalogue_frequency(location, order, sidebands, healthy):
+def test_defect_lines_stand_at_the_catalogue_frequency(location, order, times, sidebands,
+                                                        healthy):
     f, a = _envelope_lines(location)
     fh, ah = healthy
     fr = SPEED_RPM / 60.0
-    line = TABLE["6205"].bearing.frequencies()[order] * fr
+    orders = TABLE["6205"].bearing.frequencies()
+    line = times * orders[order] * fr
     for h in (1, 2):
         db, at = line_db(f, a, h * line)
         assert abs(at - h * line) <= 0.015 * h * line
@@ -180,8 +183,8 @@ def test_defect_lines_stand_at_the_catalogue_frequency(location, order, sideband
     # over the healthy bearing's, which has a ball-pass line of its own
     peak = a[np.argmin(np.abs(f - line))]
     assert peak > 3.0 * ah[np.argmin(np.abs(fh - line))]
-    for side in sidebands:
-        db, _ = line_db(f, a, line + side * fr)
+    for of, side in sidebands:
+        db, _ = line_db(f, a, line + side * (fr if of is None else orders[of] * fr))
         assert db > 15.0, (side, db)
 
 

@@ -84,3 +84,13 @@ def test_bad_input_is_refused():
         kurtogram_bands(FS, 0)
     with pytest.raises(ValueError, match="finite"):
         kurtogram(np.full(1000, np.nan), FS)
+
+
+def test_the_signal_ends_do_not_choose_the_band():
+    """The FFT's band-pass treats the record as periodic: a record that ends far from where
+    it starts (a slow swing cut anywhere) rings every band at both ends. Those two edge
+    impulses must not outrank the defect's ringing band."""
+    x = _bearing_like(97.3)
+    x += np.linspace(0.0, 50.0 * x.std(), x.size)  # a drift: the last sample far from the first
+    band = best_band(x, FS, levels=6, min_hz=2000.0)
+    assert band.lo_hz <= 8000.0 <= band.hi_hz, band

@@ -24,6 +24,7 @@ import numpy as np
 
 MAX_LEVEL = 8  # 2^8 = 256 bands at the finest level: 100 Hz wide at 51.2 kHz
 FLOOR_BINS = 50  # bins either side of a line whose median is its floor
+EDGE_TAPER = 0.1  # the fraction of a signal the kurtogram tapers, half at each end
 
 
 @dataclass(frozen=True)
@@ -80,13 +81,32 @@ def kurtogram_bands(fs: float, levels: int) -> list[tuple[float, float, float]]:
     return out
 
 
+def edge_taper(n: int) -> tuple[np.ndarray, slice]:
+    """A Tukey window of n samples, cosine over EDGE_TAPER / 2 of them at each end, and
+    the samples between its ramps."""
+    w = np.ones(n)
+    m = int(0.5 * EDGE_TAPER * n)
+    if m > 0:
+        ramp = 0.5 * (1.0 - np.cos(np.pi * np.arange(m) / m))
+        w[:m] = ramp
+        w[n - m:] = ramp[::-1]
+    return w, slice(m, n - m)
+
+
 def kurtogram(x: np.ndarray, fs: float, levels: int = 6) -> list[Band]:
-    """The spectral kurtosis of every band of the 1/3-binary tree."""
+    """The spectral kurtosis of every band of the 1/3-binary tree, of ``x`` tapered at its
+    ends (``edge_taper``) and counted between the ramps. The FFT's band-pass sees the
+    signal as periodic: untapered, the jump from its last sample to its first rings every
+    band at both ends, two impulses whose kurtosis outweighs a defect's (a ball defect's
+    slow swings of the load zone gave the 2.0-2.4 kHz band 398 against 32 for its
+    strikes' band). The ramps themselves leak a strong tone just outside a band into it,
+    at the ends only, which is why they are not counted."""
     x = np.asarray(x, dtype=float)
     if x.size < 64 or not np.all(np.isfinite(x)):
         raise ValueError(f"{x.size} samples; allowed at least 64 finite samples")
-    x = x - x.mean()
-    return [Band(level, lo, hi, spectral_kurtosis(band_envelope(x, fs, lo, hi)))
+    w, inner = edge_taper(x.size)
+    x = (x - x.mean()) * w
+    return [Band(level, lo, hi, spectral_kurtosis(band_envelope(x, fs, lo, hi)[inner]))
             for level, lo, hi in kurtogram_bands(fs, levels)]
 
 
