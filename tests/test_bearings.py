@@ -299,3 +299,27 @@ def test_the_bearing_dataset_example_has_cwru_s_classes(tmp_path, capsys):
                                                      **dict(zip(keys, values, strict=True))}))
               for values in itertools.product(*doc["factors"].values())}
     assert labels == {"healthy", "bearing_outer", "bearing_inner", "bearing_ball"}
+
+
+def test_cos_sin_is_the_library_s_to_the_last_bits():
+    """The ball kernels' cos_sin (a polynomial per quadrant) against numpy: 2.2e-16 up to
+    1 rad, and the reduction's rounding, 1e-16 of the angle, beyond (a cage turns
+    through 1e4 rad in a quarter hour at 1800 rpm)."""
+    from numba import njit
+
+    from gear_vib_node.model.bearing import cos_sin
+
+    @njit
+    def both(a):
+        c, s = np.empty(a.size), np.empty(a.size)
+        for i in range(a.size):
+            c[i], s[i] = cos_sin(a[i])
+        return c, s
+
+    rng = np.random.default_rng(5)
+    for span in (1.0, 1e2, 1e4):
+        a = rng.uniform(-span, span, 100_000)
+        c, s = both(a)
+        bound = 2.3e-16 * max(1.0, span)
+        assert np.max(np.abs(c - np.cos(a))) < bound, span
+        assert np.max(np.abs(s - np.sin(a))) < bound, span

@@ -26,27 +26,41 @@ from gear_vib_node.model.slots import B_TABLE, HOUSING, J_POS, J_VEL, LAG, MAX_B
 
 OUTER, INNER, BALL = 1, 2, 3  # the defect codes of B.DEFECT
 TWO_PI = 2.0 * np.pi
+# the ball supports' scratch (Workspace.supports): the bodies' applied forces (N: x1, y1,
+# x2, y2) and reciprocal masses (1/kg), then per bearing the slip cache (slip_rate): one
+# array passed where three were (a call passes each array's fields one by one)
+FORCES, INV_MASSES, SLIP_CACHE = 0, 4, 6
+SUPPORT_SCRATCH = SLIP_CACHE + 2 * 3
 
 
-# cos and sin on [-pi/4, pi/4]: Taylor coefficients to x^14 and x^13, below 1e-16 there
+# cos and sin on [-pi/4, pi/4]: Taylor coefficients to x^16 and x^15, whose first terms
+# left out (x^18 / 18!, x^17 / 17!) are below 5e-17 there
 _COS = (1.0, -1 / 2, 1 / 24, -1 / 720, 1 / 40320, -1 / 3628800, 1 / 479001600,
-        -1 / 87178291200)
-_SIN = (1.0, -1 / 6, 1 / 120, -1 / 5040, 1 / 362880, -1 / 39916800, 1 / 6227020800)
+        -1 / 87178291200, 1 / 20922789888000)
+_SIN = (1.0, -1 / 6, 1 / 120, -1 / 5040, 1 / 362880, -1 / 39916800, 1 / 6227020800,
+        -1 / 1307674368000)
 HALF_PI = 0.5 * np.pi
+# reciprocals: the kernels multiply, a division takes some 15 cycles on the hot path
+INV_HALF_PI = 2.0 / np.pi
+INV_TWO_PI = 0.5 / np.pi
 
 
 @kernel(inline=True)
 def cos_sin(a):
-    """(cos a, sin a): by quadrant and two polynomials, to 2e-16 for |a| up to 1e6 rad
-    (the reduction's rounding: 1e-16 of a), 2.5 times faster than the library's
+    """(cos a, sin a): by quadrant and two polynomials, to 2e-16 for |a| up to 1 rad and
+    1e-16 of |a| beyond (the reduction's rounding), 2.5 times faster than the library's
     sincos in the right-hand side."""
-    q = np.floor(a / HALF_PI + 0.5)
+    q = np.floor(a * INV_HALF_PI + 0.5)
     x = a - q * HALF_PI
     x2 = x * x
-    c = _COS[0] + x2 * (_COS[1] + x2 * (_COS[2] + x2 * (_COS[3] + x2 * (
-        _COS[4] + x2 * (_COS[5] + x2 * (_COS[6] + x2 * _COS[7]))))))
-    s = x * (_SIN[0] + x2 * (_SIN[1] + x2 * (_SIN[2] + x2 * (_SIN[3] + x2 * (
-        _SIN[4] + x2 * (_SIN[5] + x2 * _SIN[6]))))))
+    x4 = x2 * x2
+    x8 = x4 * x4
+    # Estrin's scheme: the terms in pairs, four multiplications deep where Horner's chain
+    # is eight; the cage's angle is on the critical path of every evaluation
+    c = ((_COS[0] + _COS[1] * x2) + x4 * (_COS[2] + _COS[3] * x2)) + x8 * (
+        ((_COS[4] + _COS[5] * x2) + x4 * (_COS[6] + _COS[7] * x2)) + x8 * _COS[8])
+    s = x * (((_SIN[0] + _SIN[1] * x2) + x4 * (_SIN[2] + _SIN[3] * x2)) + x8 * (
+        (_SIN[4] + _SIN[5] * x2) + x4 * (_SIN[6] + _SIN[7] * x2)))
     k = int(q - 4.0 * np.floor(q / 4.0))
     if k == 0:
         return c, s
@@ -60,7 +74,7 @@ def cos_sin(a):
 @kernel(inline=True)
 def _wrap(x):
     """x in [-pi, pi)."""
-    return x - TWO_PI * np.floor((x + np.pi) / TWO_PI)
+    return x - TWO_PI * np.floor((x + np.pi) * INV_TWO_PI)
 
 
 @kernel(inline=True)
@@ -146,38 +160,38 @@ def ball_force(x, y, cage, theta_s, b, k):
 
 
 @kernel(inline=True)
-def slip_rate(theta_s, omega_s, b, k, cache):
+def slip_rate(theta_s, omega_s, b, k, scratch):
     """d(lag)/dt (rad/s) of bearing k's cage: it runs at FTF omega_s (1 + eps), eps the
     relative slip, drawn per shaft revolution (counter-based, keyed by the revolution) and
-    linear in the shaft's angle between revolutions. ``cache`` (2 x 3) holds per bearing
-    the last revolution's index and its two draws: a pure function of the angle,
-    cached."""
+    linear in the shaft's angle between revolutions. ``scratch`` holds from SLIP_CACHE,
+    per bearing, the last revolution's index and its two draws: a pure function of the
+    angle, cached."""
     sigma = b[k, B.SLIP]
     if sigma == 0.0:
         return 0.0
-    rev = abs(theta_s) / TWO_PI
+    rev = abs(theta_s) * INV_TWO_PI
     n = np.floor(rev)
-    if cache[k, 0] != n:
-        cache[k, 0] = n
-        cache[k, 1] = normal_at(b[k, B.SEED], CAGE_SLIP, n)
-        cache[k, 2] = normal_at(b[k, B.SEED], CAGE_SLIP, n + 1.0)
+    c = SLIP_CACHE + 3 * k
+    if scratch[c] != n:
+        scratch[c] = n
+        scratch[c + 1] = normal_at(b[k, B.SEED], CAGE_SLIP, n)
+        scratch[c + 2] = normal_at(b[k, B.SEED], CAGE_SLIP, n + 1.0)
     frac = rev - n
-    eps = sigma * (cache[k, 1] + frac * (cache[k, 2] - cache[k, 1]))
+    eps = sigma * (scratch[c + 1] + frac * (scratch[c + 2] - scratch[c + 1]))
     return b[k, B.CAGE] * omega_s * eps
 
 
 @kernel
-def support_rates(y, th1, om1, th2, om2, q, g, inv_m, b, cache, dydt, channels):
+def support_rates(y, th1, om1, th2, om2, g, b, scratch, dydt, channels):
     """The ``ball`` supports into dydt: per body (0 pinion, 1 gear) its lateral
-    accelerations under the applied forces (q[2 body], q[2 body + 1]) (N) less its
-    shaft's, its journal's rates and accelerations between the shaft and the balls, and
-    its cage's lag rate; inv_m: the bodies' reciprocal masses (1/kg). th1, om1: the
-    pinion's angle (rad) and speed (rad/s); th2, om2: the gear's, clockwise. Compiled
-    once and called, both bodies in one loop. Inlined, the ball loop is compiled again in
-    each of the right-hand side's three inlined sites: a cold start compiled for 87 s
-    against 54-67 s called (59 s before the ball supports; a call per body, inlined:
-    139 s), and CI's suite took 7 min 16 s against 5 min 49 s, for a ball run of 1.44x
-    the linear one against 1.53x called.
+    accelerations under the applied forces (``scratch`` from FORCES: x, y per body, N)
+    less its shaft's, with its reciprocal mass (from INV_MASSES, 1/kg), its journal's
+    rates and accelerations between the shaft and the balls, and its cage's lag rate.
+    th1, om1: the pinion's angle (rad) and speed (rad/s); th2, om2: the gear's,
+    clockwise. Compiled once and called, both bodies in one loop. Inlined, the ball loop
+    is compiled again in each of the right-hand side's three inlined sites: a cold start
+    compiled for 87 s against 54-67 s called (59 s before the ball supports; a call per
+    body, inlined: 139 s), and CI's suite took 7 min 16 s against 5 min 49 s.
     ``channels``: an output sample's evaluation, whose row y (wider than the state)
     also takes each bearing's force on the housing (model/slots.HOUSING)."""
     for body in range(2):
@@ -192,13 +206,14 @@ def support_rates(y, th1, om1, th2, om2, q, g, inv_m, b, cache, dydt, channels):
         sy = kj * (y[i + 1] - y[jx + 1]) + cs * (y[8 + i] - y[jv + 1])
         cage = b[body, B.PHI0] + b[body, B.CAGE] * theta_s + y[LAG + body]
         fx, fy = ball_force(y[jx], y[jx + 1], cage, theta_s, b, body)
-        dydt[7 + i] = (q[2 * body] - sx) * inv_m[body]
-        dydt[8 + i] = (q[2 * body + 1] - sy) * inv_m[body] - g
+        inv_m = scratch[INV_MASSES + body]
+        dydt[7 + i] = (scratch[FORCES + 2 * body] - sx) * inv_m
+        dydt[8 + i] = (scratch[FORCES + 2 * body + 1] - sy) * inv_m - g
         dydt[jx] = y[jv]
         dydt[jx + 1] = y[jv + 1]
         dydt[jv] = (sx + fx - b[body, B.CB] * y[jv]) * b[body, B.INV_MJ]
         dydt[jv + 1] = (sy + fy - b[body, B.CB] * y[jv + 1]) * b[body, B.INV_MJ] - g
-        dydt[LAG + body] = slip_rate(theta_s, omega_s, b, body, cache)
+        dydt[LAG + body] = slip_rate(theta_s, omega_s, b, body, scratch)
         if channels and y.size > HOUSING:  # an output row: the force on the housing too
             y[HOUSING + 2 * body] = -fx + b[body, B.CB] * y[jv]
             y[HOUSING + 2 * body + 1] = -fy + b[body, B.CB] * y[jv + 1]

@@ -26,7 +26,7 @@ from gear_vib_node.model.backlash import (
     centre_backlash,
     fractal_lookup,
 )
-from gear_vib_node.model.bearing import support_rates
+from gear_vib_node.model.bearing import SLIP_CACHE, SUPPORT_SCRATCH, support_rates
 from gear_vib_node.model.friction import (
     MAX_POINTS_PER_LINE,
     N_PT_ROWS,
@@ -61,22 +61,19 @@ class Workspace(NamedTuple):
     log_share: np.ndarray
     share: np.ndarray
     pts: np.ndarray
-    slip: np.ndarray
-    forces: np.ndarray
-    inv_masses: np.ndarray
+    supports: np.ndarray
 
 
 def workspace() -> Workspace:
-    """A fresh Workspace (one per integrator: kernels write into it). ``slip`` caches each
-    cage's slip draws (model/bearing.slip_rate): a revolution index no angle has;
-    ``forces`` (4) and ``inv_masses`` (2) pass the bodies' applied forces and reciprocal
-    masses to the ball supports."""
-    slip = np.zeros((2, 3))
-    slip[:, 0] = -1.0
+    """A fresh Workspace (one per integrator: kernels write into it). ``supports`` is the
+    ball supports' scratch (model/bearing.support_rates): the bodies' applied forces and
+    reciprocal masses, then each cage's cached slip draws, whose revolution index starts
+    at one no angle has."""
+    supports = np.zeros(SUPPORT_SCRATCH)
+    supports[SLIP_CACHE:SLIP_CACHE + 6:3] = -1.0
     return Workspace(np.zeros((N_LINE_ROWS, MAX_LINES)), np.zeros(MAX_LINES),
                      np.zeros(MAX_LINES),
-                     np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)), slip,
-                     np.zeros(4), np.zeros(2))
+                     np.zeros((N_PT_ROWS, MAX_POINTS_PER_LINE * MAX_LINES)), supports)
 
 
 @kernel(inline=True)
@@ -337,12 +334,9 @@ def rhs(t, y, m, ws, dydt, aux, channels):
         qx1, qy1, qx2, qy2 = qx + ux1, qy + uy1, ux2 - qx, uy2 - qy
     if p[P.BALL] > 0.5:  # each body on its journal, each journal on its balls
         th2 = th1 * p[P.RATIO] + u2 * p[P.INV_R2B]
-        q = ws.forces
-        q[0], q[1], q[2], q[3] = qx1, qy1, qx2, qy2
-        inv_m = ws.inv_masses
-        inv_m[0], inv_m[1] = m1, m2
-        support_rates(y, th1, om1, th2, om2, q, g, inv_m, m.bearings, ws.slip, dydt,
-                      channels)
+        q = ws.supports
+        q[0], q[1], q[2], q[3], q[4], q[5] = qx1, qy1, qx2, qy2, m1, m2
+        support_rates(y, th1, om1, th2, om2, g, m.bearings, q, dydt, channels)
     else:
         dydt[7] = (qx1 - kxy * y[0] - p[P.CXY1] * y[7]) * m1
         dydt[8] = (qy1 - kxy * y[1] - p[P.CXY1] * y[8]) * m1 - g
