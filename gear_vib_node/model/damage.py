@@ -21,6 +21,8 @@ tables and the compiled right-hand side consume them, and know nothing else of f
   turns with the body (a rigid-body offset): the right-hand side moves the contact's
   centres by it.
 - ``RotatingForce``: a force on a body's centre that turns with it (a mass off its axis).
+- ``CouplingForce``: a force on a body's centre that turns at twice its angle (a two-fold
+  flexible coupling pulling a misaligned shaft).
 - ``BearingDefect`` and ``CageSlip``: a localised defect in a ball bearing, and how its
   cage slips (the ``ball`` support model, model/bearing.py).
 
@@ -138,6 +140,18 @@ class RotatingForce:
     body: str
     mass_radius: float
     angle: float
+
+
+@dataclass(frozen=True)
+class CouplingForce:
+    """A force on ``body``'s centre that turns at twice the body's angle theta, from a
+    coupling whose lateral stiffness is two-fold (stiffer along its lugs than across
+    them): F_x + i F_y = ``amplitude`` e^{i (2 theta - phase)} (N; ``phase`` in rad, in
+    the housing's frame). Only the pinion, whose shaft a drive turns, carries one."""
+
+    body: str
+    amplitude: float
+    phase: float
 
 
 @dataclass(frozen=True)

@@ -330,11 +330,15 @@ def rhs(t, y, m, ws, dydt, aux, channels):
     g = p[P.G]
     for i in range(7):
         dydt[i] = y[7 + i]
-    # the gear's share of the mesh forces, and the bodies' rotating forces (unbalance)
+    # the gear's share of the mesh forces, the bodies' rotating forces (unbalance) and
+    # the coupling's force on the pinion (misalignment)
     qx1, qy1, qx2, qy2 = qx, qy, -qx, -qy
     if p[P.UNB] > 0.5:
         ux1, uy1, ux2, uy2 = rotating_forces(th1, om1, al1, u2, om2, p)
         qx1, qy1, qx2, qy2 = qx + ux1, qy + uy1, ux2 - qx, uy2 - qy
+    if p[P.MIS] > 0.5:
+        cx1, cy1 = coupling_force(th1, p)
+        qx1, qy1 = qx1 + cx1, qy1 + cy1
     if p[P.BALL] > 0.5:  # each body on its journal, each journal on its balls
         th2 = th1 * p[P.RATIO] + u2 * p[P.INV_R2B]
         q = ws.forces
@@ -424,6 +428,17 @@ def rotating_forces(th1, om1, al1, u2, om2, p):
     r2, t2 = p[P.U2] * om2 * om2, p[P.U2] * al2
     # the pinion: a' = w1, a'' = alpha1; the gear turns clockwise: a' = -w2, a'' = -alpha2
     return (r1 * c1 + t1 * s1, r1 * s1 - t1 * c1, r2 * c2 - t2 * s2, r2 * s2 + t2 * c2)
+
+
+@kernel(inline=True)
+def coupling_force(th1, p):
+    """(fx1, fy1) (N): the coupling's force on the pinion's centre
+    (model/damage.CouplingForce), A e^{i (2 theta1 - phase)} with (a, b) = A (cos phase,
+    sin phase) in its slots: fx = a cos 2 theta1 + b sin 2 theta1, fy = a sin 2 theta1 -
+    b cos 2 theta1. theta1 is the pinion's angle, speed fluctuation included."""
+    c, s = np.cos(2.0 * th1), np.sin(2.0 * th1)
+    a, b = p[P.MIS_A], p[P.MIS_B]
+    return a * c + b * s, a * s - b * c
 
 
 @kernel(inline=True)

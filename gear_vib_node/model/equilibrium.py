@@ -65,10 +65,12 @@ class _Balance:
     @classmethod
     def of(cls, m: Packed, load: float = 1.0) -> _Balance:
         """The balance with the mean stiffness, no friction, no fractal, no speed
-        fluctuation, no unbalance, and the load torque and gravity scaled by ``load``."""
+        fluctuation, no unbalance, no misalignment, and the load torque and gravity scaled
+        by ``load``."""
         p = m.p.copy()
         p[P.MEANK], p[P.FRICTION], p[P.FRACTAL] = 1.0, 0.0, 0.0
         p[P.UNB] = 0.0  # a rotating force has no static part
+        p[P.MIS] = 0.0  # nor has a coupling's, turning at twice the shaft's angle
         # the load at the start (a profile's or a random load's value there), held
         p[P.T2] = load_torque(p[P.TREF], m) * load
         p[P.G] *= load

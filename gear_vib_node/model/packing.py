@@ -174,6 +174,8 @@ def pack(params: Values, theta1_ref: float = 0.0, t_ref: float = 0.0) -> Packed:
     p[P.ECC] = 1.0 if p[P.E1] > 0.0 or p[P.E2] > 0.0 else 0.0
     p[P.U1], p[P.PSI1], p[P.U2], p[P.PSI2] = _rotating_forces(params)
     p[P.UNB] = 1.0 if p[P.U1] > 0.0 or p[P.U2] > 0.0 else 0.0
+    p[P.MIS_A], p[P.MIS_B] = _coupling_forces(params)
+    p[P.MIS] = 1.0 if p[P.MIS_A] != 0.0 or p[P.MIS_B] != 0.0 else 0.0
     fractal = fractal_waves(params["surface.fractal_dimension"],
                             params["surface.fractal_gamma"], params["surface.fractal_ns"],
                             params["surface.fractal_n_low"], params["surface.fractal_n_high"])
@@ -221,6 +223,19 @@ def _rotating_forces(params: Values) -> tuple[float, float, float, float]:
     """(U1 kg m, psi1 rad, U2 kg m, psi2 rad): the pinion's and the gear's rotating
     forces (model/damage.RotatingForce)."""
     return _per_gear(faults.rotating_forces(params), ("mass_radius", "angle"))
+
+
+def _coupling_forces(params: Values) -> tuple[float, float]:
+    """(a, b) = A (cos phase, sin phase) (N) of the pinion's coupling force
+    (model/damage.CouplingForce): F_x = a cos 2 theta1 + b sin 2 theta1, F_y = a sin 2
+    theta1 - b cos 2 theta1."""
+    forces = faults.coupling_forces(params)
+    if set(forces) - {"pinion"}:
+        raise ValueError("a coupling force on the gear: only the pinion's drive has one")
+    f = forces.get("pinion")
+    if f is None:
+        return 0.0, 0.0
+    return f.amplitude * math.cos(f.phase), f.amplitude * math.sin(f.phase)
 
 
 _TABLE_KEYS = ("gear.", "material.", "mesh.face_slices")  # and the tooth faults' keys

@@ -30,6 +30,7 @@ P = IntEnum("P", [
     "T2", "MEANK", "PE", "Z2", "ECC", "E1", "PHI1", "E2", "PHI2", "PE_WHOLE", "NOISE_T0",
     "NOISE_DT", "INV_M1", "INV_M2", "INV_MEQ", "INV_R2B", "INV_TAN_BB", "INV_COS_BB",
     "LOAD_NU", "INV_VEPS", "INV_PBT", "UNB", "U1", "PSI1", "U2", "PSI2", "BALL",
+    "MIS", "MIS_A", "MIS_B",
 ], start=0)
 N_PARAM = len(P)
 

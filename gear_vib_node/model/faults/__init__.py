@@ -17,6 +17,7 @@ from gear_vib_node.model.damage import (
     GEARS,
     BearingDefect,
     CageSlip,
+    CouplingForce,
     Flank,
     FlankDeviation,
     PitchOffset,
@@ -124,6 +125,11 @@ def pitch_offsets(params: Values) -> dict[str, PitchOffset]:
 def rotating_forces(params: Values) -> dict[str, RotatingForce]:
     """The rotating force on each body that has one."""
     return _per_body(params, "rotating_forces", "rotating force on")
+
+
+def coupling_forces(params: Values) -> dict[str, CouplingForce]:
+    """The coupling's force on each body that has one."""
+    return _per_body(params, "coupling_forces", "coupling force on")
 
 
 def bearing_defects(params: Values) -> dict[str, BearingDefect]:

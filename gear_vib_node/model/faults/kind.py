@@ -15,9 +15,9 @@ once in the registry (``__init__``). It declares:
 - its effect, as the generic effects of model/damage.py: per-tooth changes
   (``tooth_changes``), a profile deviation on every tooth of a gear (``deviation``) and
   pitch circles moved off their shafts (``pitch_offsets``), forces turning with a body
-  (``rotating_forces``), defects in a ball bearing (``bearing_defects``) and the cages'
-  slip (``cage_slip``). The tables and the kernels consume those and know no kind by
-  name.
+  (``rotating_forces``), forces turning at twice a body's angle (``coupling_forces``),
+  defects in a ball bearing (``bearing_defects``) and the cages' slip (``cage_slip``).
+  The tables and the kernels consume those and know no kind by name.
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ from gear_vib_node.model.damage import (
     GEARS,
     BearingDefect,
     CageSlip,
+    CouplingForce,
     Flank,
     FlankDeviation,
     PitchOffset,
@@ -104,6 +105,10 @@ class FaultKind:
 
     def rotating_forces(self, params: Values) -> list[RotatingForce]:
         """The forces it puts on the bodies' centres, turning with them."""
+        return []
+
+    def coupling_forces(self, params: Values) -> list[CouplingForce]:
+        """The forces it puts on the bodies' centres at twice their angle (a coupling's)."""
         return []
 
     def bearing_defects(self, params: Values) -> list[BearingDefect]:
