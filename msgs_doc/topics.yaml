@@ -103,7 +103,8 @@ topics:
                spall_length_mm, spall_width, pitting_area, pitting_depth_um, tip_loss_mm,
                missing_tooth, wear_depth_um, pinion_eccentricity_um, gear_eccentricity_um,
                pinion_unbalance_g_mm, gear_unbalance_g_mm, bearing_defect_mm,
-               bearing_defect_depth_um, bearing_defect_angle_deg, bearing_slip]
+               bearing_defect_depth_um, bearing_defect_angle_deg, bearing_slip,
+               misalignment_um, misalignment_deg]
     description: >-
       The ground truth of each chunk: the operating point, the roughness and every live
       fault parameter (each severity and what may change with it) in force while it was

@@ -28,6 +28,7 @@ from gear_vib_node.model.faults import (
     bearing,
     breakage,
     crack,
+    misalignment,
     pitting,
     runout,
     spall,
@@ -38,7 +39,8 @@ from gear_vib_node.model.faults.kind import FaultKind, Values
 from gear_vib_node.schema.param import Param
 
 KINDS: tuple[FaultKind, ...] = (crack.KIND, spall.KIND, pitting.KIND, breakage.KIND,
-                                wear.KIND, runout.KIND, unbalance.KIND, bearing.KIND)
+                                wear.KIND, runout.KIND, unbalance.KIND, bearing.KIND,
+                                misalignment.KIND)
 TOOTH_KINDS = tuple(k for k in KINDS if k.tooth_fault)
 HEALTHY_LABEL = "healthy"  # the dataset's fault label without a fault
 
