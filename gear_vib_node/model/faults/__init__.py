@@ -17,6 +17,7 @@ from gear_vib_node.model.damage import (
     GEARS,
     BearingDefect,
     CageSlip,
+    CouplingForce,
     Flank,
     FlankDeviation,
     PitchOffset,
@@ -27,6 +28,7 @@ from gear_vib_node.model.faults import (
     bearing,
     breakage,
     crack,
+    misalignment,
     pitting,
     runout,
     spall,
@@ -37,7 +39,8 @@ from gear_vib_node.model.faults.kind import FaultKind, Values
 from gear_vib_node.schema.param import Param
 
 KINDS: tuple[FaultKind, ...] = (crack.KIND, spall.KIND, pitting.KIND, breakage.KIND,
-                                wear.KIND, runout.KIND, unbalance.KIND, bearing.KIND)
+                                wear.KIND, runout.KIND, unbalance.KIND, bearing.KIND,
+                                misalignment.KIND)
 TOOTH_KINDS = tuple(k for k in KINDS if k.tooth_fault)
 HEALTHY_LABEL = "healthy"  # the dataset's fault label without a fault
 
@@ -124,6 +127,11 @@ def pitch_offsets(params: Values) -> dict[str, PitchOffset]:
 def rotating_forces(params: Values) -> dict[str, RotatingForce]:
     """The rotating force on each body that has one."""
     return _per_body(params, "rotating_forces", "rotating force on")
+
+
+def coupling_forces(params: Values) -> dict[str, CouplingForce]:
+    """The coupling's force on each body that has one."""
+    return _per_body(params, "coupling_forces", "coupling force on")
 
 
 def bearing_defects(params: Values) -> dict[str, BearingDefect]:
