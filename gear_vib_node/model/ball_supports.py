@@ -85,6 +85,8 @@ def _geometry(row: np.ndarray, bearing: BallBearing, clearance_m: float) -> None
     row[B.CR] = clearance_m
     row[B.CAGE] = f["ftf"]
     row[B.SPIN] = f["bsf"] / f["ftf"]
+    row[B.PITCH] = 2 * np.pi / z
+    row[B.INV_PITCH] = z / (2 * np.pi)
     angles = 2 * np.pi * np.arange(z) / z
     row[B_TABLE:B_TABLE + z] = np.cos(angles)
     row[B_TABLE + MAX_BALLS:B_TABLE + MAX_BALLS + z] = np.sin(angles)

@@ -101,10 +101,9 @@ def defect_drop(cage, theta_s, b, k):
                 + _edge_drop(_wrap(spin - np.pi) * rb, b[k, B.HALF_W], b[k, B.DEPTH], b[k, B.RXI]))
         return 0, drop
     where = b[k, B.ANGLE] + (theta_s if kind == INNER else 0.0)
-    pitch = TWO_PI / b[k, B.Z]
     rel = _wrap(where - cage)
-    j = int(np.floor(rel / pitch + 0.5))
-    off = rel - j * pitch
+    j = int(np.floor(rel * b[k, B.INV_PITCH] + 0.5))
+    off = rel - j * b[k, B.PITCH]
     if j < 0:
         j += int(b[k, B.Z])
     radius = b[k, B.RI] if kind == INNER else b[k, B.RO]

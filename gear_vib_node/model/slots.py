@@ -50,11 +50,12 @@ HOUSING = N_STATE_BALL
 # (m), the defect (DEFECT 0 none, 1 outer race, 2 inner race, 3 ball; half width and
 # depth in m, angle in rad), the cage slip (relative std, seed), the journal's mass (kg)
 # and reciprocal, the shaft's stiffness (N/m) and damping (N*s/m), the contact damping
-# (N*s/m) and the ball radius (m); then the table of the balls' angles in the cage.
+# (N*s/m), the ball radius (m) and the balls' pitch in the cage (rad) and its reciprocal;
+# then the table of the balls' angles in the cage.
 B = IntEnum("B", [
     "Z", "KC", "CR", "CAGE", "SPIN", "PHI0", "RO", "RI", "RXO", "RXI",
     "DEFECT", "HALF_W", "DEPTH", "ANGLE", "SLIP", "SEED", "MJ", "INV_MJ", "KJ", "CS", "CB",
-    "RB",
+    "RB", "PITCH", "INV_PITCH",
 ], start=0)
 # after the named slots, each ball's angle in the cage, cos then sin (MAX_BALLS each)
 MAX_BALLS = 60
