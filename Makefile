@@ -8,7 +8,7 @@ STAMP   := $(VENV)/.installed
 NETNS   := unshare -n env ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST sh -c
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test test-inner lint bench soak samples reproduce faults bearings diagnostics layouts clean
+.PHONY: run test test-inner lint bench soak samples reproduce faults crack-models bearings diagnostics layouts clean
 
 # numba's on-disk cache tracks each kernel's own file, not the compilation policy in
 # jit.py: a policy change clears the cache
@@ -81,6 +81,10 @@ reproduce: $(KSTAMP)
 # the figures and numbers of docs/FAULTS.md (about 15 s)
 faults: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.studies.faults --out docs/figures/faults --doc docs/FAULTS.md
+
+# the root crack's three models side by side (docs/FAULTS.md; about a minute)
+crack-models: $(KSTAMP)
+	$(BIN)/python -m gear_vib_node.studies.crack_models --out docs/figures/faults --doc docs/FAULTS.md
 
 # the figures of docs/BEARINGS.md (about 15 s)
 bearings: $(KSTAMP)

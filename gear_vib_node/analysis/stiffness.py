@@ -87,6 +87,7 @@ def stiffness_report(params: Params, points: int = 200, revolution: bool = False
         report.healthy = sound["total"]
         report.figures["fault"] = _largest_drop(report, sound["pairs"], z1, z2, load)
         report.figures["fault"]["faults"] = faults.tooth_fault_names(params)
+        report.figures["fault"].update(faults.tooth_fault_variants(params))
         report.figures["fault"]["secant"] = has_flank_gaps(pack(pe_params).mesh)
     return report
 

@@ -84,6 +84,13 @@ def tooth_fault_names(params: Values) -> list[str]:
     return [kind.describe(params) for kind in present(params) if kind.tooth_fault]
 
 
+def tooth_fault_variants(params: Values) -> dict[str, str]:
+    """The models the present tooth faults are described by ({"crack_model": "tian",
+    ...}), for reports."""
+    return {k: v for kind in present(params) if kind.tooth_fault
+            for k, v in kind.variant(params).items()}
+
+
 def faulty_gears(params: Values) -> list[str]:
     """The gears ("pinion", "gear") with a tooth fault, in that order."""
     gears = {g for kind in present(params) if kind.tooth_fault for g in kind.gears(params)}

@@ -84,6 +84,10 @@ class FaultKind:
         """What is wrong, in words: "1.5 mm crack on pinion tooth 0"."""
         raise NotImplementedError(f"{type(self).__name__} says what it is")
 
+    def variant(self, params: Values) -> dict[str, str]:
+        """Which of its models describes it (a kind with variants says, by key name)."""
+        return {}
+
     def validate(self, params: Values) -> None:
         """Cross-key checks of a complete parameter set; ParamError naming the key."""
 
