@@ -136,8 +136,49 @@ def test_random_factors_are_drawn_from_their_seed_within_bounds(tmp_path):
     assert [m.seed for m in members_of(a)[:4]] == [1, 5, 1, 5]
 
 
+def test_cases_are_crossed_with_the_factors_and_name_their_members(tmp_path):
+    """Three cases by two speeds by two seeds: 12 members, the cases slowest; a case sets
+    its own keys and leaves the others at the base's value; the manifest's labels carry
+    its name and the keys it sets."""
+    from gear_vib_node.batch.dataset import label_columns
+
+    body = {"base": {"parameters": {"supports.bearing_model": "ball"}},
+            "cases": {"healthy": {}, "outer_0.356": {"fault": {
+                "bearing_location": "outer", "bearing_defect_mm": 0.356}},
+                "unbalance": {"fault.pinion_unbalance_g_mm": 60}},
+            "factors": {"operating.speed_rpm": [1000, 1800]},
+            "replicates": {"count": 2}}
+    spec = _spec(tmp_path, body)
+    assert spec.member_count == 12
+    members = members_of(spec)
+    assert [m.labels["case"] for m in members[::4]] == ["healthy", "outer_0.356",
+                                                       "unbalance"]
+    assert [m.labels["speed_rpm"] for m in members[:4]] == [1000, 1000, 1800, 1800]
+    assert [m.labels["fault"] for m in members[::4]] == ["healthy", "bearing_outer",
+                                                        "unbalance"]
+    outer, unbalanced = members[4].labels, members[8].labels
+    assert outer["fault.bearing_location"] == "outer"
+    assert outer["bearing_defect_mm"] == 0.356 and outer["pinion_unbalance_g_mm"] == 0.0
+    assert unbalanced["fault.bearing_location"] == "none"
+    assert unbalanced["pinion_unbalance_g_mm"] == 60.0
+    cols = label_columns(spec)
+    assert cols[0] == "case" and "fault.bearing_location" in cols
+    assert "case" not in label_columns(_spec(tmp_path, SMALL, "plain.yaml"))
+
+
 @pytest.mark.parametrize("body, match", [
-    ({"factor": {}}, r"'factor': unknown entry; allowed base, factors"),
+    ({"cases": ["healthy"]}, r"cases: .*allowed a mapping of names to parameters"),
+    ({"cases": {"a": {"fault.crack_depth": 1.0}}},
+     r"cases\.a: unknown parameter 'fault\.crack_depth'\. Did you mean: fault\.crack_depth_mm"),
+    ({"cases": {"a": {"sensor.seed": 3}}}, r"cases\.a\.sensor\.seed: a seed key"),
+    ({"cases": {"a": {"operating.speed_rpm": 900}},
+      "factors": {"operating.speed_rpm": [1000]}}, r"a factor's key too"),
+    ({"cases": {"a": {"operating.speed_rpm": "900"}}}, r"'900' is text"),
+    ({"cases": {"a": {"operating.speed_rpm": -1}}}, r"cases\.a\.operating\.speed_rpm: "
+                                                    r".*out of range"),
+    ({"cases": {"a": {"fault.crack_depth_mm": 1.0}}},
+     r"member m00000 \(case a\).*needs mesh.stiffness_model potential_energy"),
+    ({"factor": {}}, r"'factor': unknown entry; allowed base, cases, factors"),
     ({"factors": {"operating.speed": [1]}}, r"not a parameter\. Did you mean: "
                                             r"operating\.speed_rpm"),
     ({"factors": {"operating.speed_rpm": [1e9]}}, r"operating\.speed_rpm.*out of range"),

@@ -1,19 +1,20 @@
 """Labelled datasets: a spec, its members, one file per member and a manifest, on Dask.
 
 A spec (YAML, docs/DATASETS.md) names a base (preset, parameter files, parameters,
-scenario), factors and replicates. Every combination of the factors' values, times every
-replicate, is a *member*: one simulation, written as one file (MCAP or npz) with its
-ground truth inside (the condition topic or table, the resolved parameters). A factor is
-a grid of values or a random draw (uniform, log-uniform or choice, with a count and a
-seed: the draw comes from a counter-based generator keyed by that seed and the factor,
-so the members are the same on every machine). A replicate sets every seed key (the
-sensor noise, the random load, the pitting layout) to its seed.
+scenario), cases, factors and replicates. Every combination of a case and the factors'
+values, times every replicate, is a *member*: one simulation, written as one file (MCAP
+or npz) with its ground truth inside (the condition topic or table, the resolved
+parameters). A case is a named set of parameters (a class); a factor is a grid of values
+or a random draw (uniform, log-uniform or choice, with a count and a seed: the draw comes
+from a counter-based generator keyed by that seed and the factor, so the members are the
+same on every machine). A replicate sets every seed key (the sensor noise, the random
+load, the pitting layout) to its seed.
 
 Files in the dataset folder ``DIR``:
 - ``m00000.mcap`` (or ``.npz``), one per member;
 - ``manifest.csv``: one row per member (columns: ``MANIFEST_COLUMNS``, then the labels:
-  the condition channels, the factors and seeds), written as members finish and sorted
-  by member at the end;
+  the case, the condition channels, the keys of the factors and cases, the seeds),
+  written as members finish and sorted by member at the end;
 - ``dataset.json``: the spec as read, the contents of the files it names, its hash and
   the package version. A rerun with the same spec computes only what is missing (or
   failed); a changed spec is refused, so a folder never mixes specs.
@@ -83,8 +84,9 @@ class Member:
 
 
 def members_of(spec: DatasetSpec) -> list[Member]:
-    """Every member, in the spec's order (the first factor varies slowest, replicates
-    fastest); each resolved and checked, so a bad combination is refused before any run."""
+    """Every member, in the spec's order (the cases vary slowest, then the first factor;
+    replicates fastest); each resolved and checked, so a bad combination is refused before
+    any run."""
     import itertools
 
     base = spec.base_params()
@@ -92,16 +94,17 @@ def members_of(spec: DatasetSpec) -> list[Member]:
     grids = [f.values for f in spec.factors]
     out = []
     checked: set[str] = set()
-    combos = itertools.product(*grids, spec.seeds)
+    combos = itertools.product(spec.cases or (None,), *grids, spec.seeds)
     for index, combo in enumerate(combos):
-        *values, seed = combo
-        overrides = {f.key: v for f, v in zip(spec.factors, values, strict=True)}
+        case, *values, seed = combo
+        overrides = dict(case.values) if case else {}
+        overrides.update({f.key: v for f, v in zip(spec.factors, values, strict=True)})
         overrides.update({k: seed for k in spec.seed_keys})
         if spec.topics:
             overrides["record.topics"] = list(spec.topics)
         mid = f"m{index:0{width}d}"
-        shown = ", ".join(f"{k}={v}" for k, v in zip(
-            (f.key for f in spec.factors), values, strict=True))
+        shown = ", ".join(([f"case {case.name}"] if case else []) + [
+            f"{k}={v}" for k, v in zip((f.key for f in spec.factors), values, strict=True)])
         try:
             params = base.updated(overrides)
             _check_feasible_once(params, checked)
@@ -109,7 +112,7 @@ def members_of(spec: DatasetSpec) -> list[Member]:
             raise spec_error(f"member {mid} ({shown})", str(exc)) from exc
         if spec.channels:
             _check_channels(spec.channels, params, mid)
-        labels = _labels(params, spec, values)
+        labels = _labels(params, spec, case)
         out.append(Member(index, mid, f"{mid}.{spec.format}", params.to_json(),
                           index % len(spec.seeds), seed, labels))
     return out
@@ -137,19 +140,26 @@ def _check_channels(channels: Sequence[str], params: Params, mid: str) -> None:
 
 
 def label_columns(spec: DatasetSpec) -> list[str]:
-    """The manifest's label columns: the condition channels, then each factor key the
-    condition does not carry, then each seed key."""
+    """The manifest's label columns: ``case`` (with cases), the condition channels, then
+    each key of the cases and factors that the condition does not carry, then each seed
+    key."""
+    return [*(["case"] if spec.cases else []), *CONDITION_KEYS, *_extra_keys(spec),
+            *spec.seed_keys]
+
+
+def _extra_keys(spec: DatasetSpec) -> list[str]:
+    """The keys the cases and factors set that the condition does not carry, in order."""
     carried = set(CONDITION_KEYS.values())
-    extra = [f.key for f in spec.factors if f.key not in carried]
-    return [*CONDITION_KEYS, *extra, *spec.seed_keys]
+    keys = [k for c in spec.cases for k in c.values] + [f.key for f in spec.factors]
+    return [k for k in dict.fromkeys(keys) if k not in carried]
 
 
-def _labels(params: Params, spec: DatasetSpec, values: Sequence[Any]) -> dict[str, Any]:
+def _labels(params: Params, spec: DatasetSpec, case: Any) -> dict[str, Any]:
     labels: dict[str, Any] = {"fault": fault_label(params)}
+    if case is not None:
+        labels["case"] = case.name
     labels.update({name: params[key] for name, key in CONDITION_KEYS.items()})
-    for f in spec.factors:
-        if f.key not in CONDITION_KEYS.values():
-            labels[f.key] = params[f.key]
+    labels.update({k: params[k] for k in _extra_keys(spec)})
     labels.update({k: params[k] for k in spec.seed_keys})
     return labels
 
@@ -463,11 +473,13 @@ def describe_plan(spec: DatasetSpec, p: Plan, workers: int, limit: int = 20) -> 
     from gear_vib_node.runtime.resources import _size
 
     keys = [f.key for f in spec.factors]
-    lines = [f"{'member':8s} {'fault':10s} " + " ".join(f"{k:>24s}" for k in keys)
+    case = f"{'case':16s} " if spec.cases else ""
+    lines = [f"{'member':8s} {case}{'fault':10s} " + " ".join(f"{k:>24s}" for k in keys)
              + f" {'seed':>6s}"]
     for m in p.members[:limit]:
         params = Params.from_json(m.params_json)
-        lines.append(f"{m.id:8s} {m.labels['fault']:10s} "
+        case = f"{m.labels['case']:16s} " if spec.cases else ""
+        lines.append(f"{m.id:8s} {case}{m.labels['fault']:10s} "
                      + " ".join(f"{_cell(params[k])!s:>24s}" for k in keys)
                      + f" {m.seed:6d}")
     if len(p.members) > limit:

@@ -1,5 +1,11 @@
 """A dataset's spec (YAML, docs/DATASETS.md): a base (preset, parameter files, parameters,
-scenario), factors and replicates, read and checked; every error names the entry at fault.
+scenario), cases, factors and replicates, read and checked; every error names the entry at
+fault.
+
+A case is a named set of parameters (a class of a classifier: a fault at a size, or none):
+the cases are crossed with the factors like one more factor, the slowest, so that classes
+that are not a grid of one key (healthy, an outer-race defect at three widths, an
+unbalance) need not be crossed with each other.
 
 A factor is a grid of values or a random draw (uniform, log-uniform or choice, with a
 count and a seed: the draw comes from a counter-based generator keyed by that seed and the
@@ -25,7 +31,7 @@ from gear_vib_node.config.params import Params, suggest
 from gear_vib_node.errors import ParamError, shorten
 from gear_vib_node.schema.tree import flatten
 
-SPEC_KEYS = ("base", "factors", "replicates", "duration_s", "transient_s", "start_time",
+SPEC_KEYS = ("base", "cases", "factors", "replicates", "duration_s", "transient_s", "start_time",
              "topics", "channels", "format")
 BASE_KEYS = ("preset", "params_files", "parameters", "scenario")
 DISTRIBUTIONS = ("uniform", "log_uniform", "choice")
@@ -55,7 +61,6 @@ class Factor:
         ``count`` and ``seed``; ``index`` keys its random draw."""
         if key not in SCHEMA:
             raise spec_error(f"factors.{shorten(key)}", f"not a parameter.{suggest(key)}")
-        spec = SCHEMA[key]
         if isinstance(raw, Mapping):
             values = _draw(key, raw, index)
         elif isinstance(raw, list) and raw:
@@ -64,18 +69,67 @@ class Factor:
             raise spec_error(f"factors.{key}", f"{shorten(raw)}; allowed a non-empty list "
                               "of values, or {uniform: [lo, hi], count: n, seed: s} "
                               "(also log_uniform, choice)")
-        out = []
-        for v in values:
-            if spec.type in ("float", "int", "float_list") and isinstance(v, str):
-                raise spec_error(f"factors.{key}", f"{shorten(v)} is text; allowed numbers "
-                                  f"for a {spec.type} key (write 800, not \"800\")")
-            try:
-                value = spec.coerce(v)
-                spec.check(value)
-            except ParamError as exc:
-                raise spec_error(f"factors.{key}", str(exc)) from exc
-            out.append(value)
-        return cls(key, tuple(out))
+        return cls(key, tuple(_value(key, v, f"factors.{key}") for v in values))
+
+
+def _value(key: str, raw: Any, where: str) -> Any:
+    """``raw`` as a value of ``key`` (coerced to its type and checked against its range)."""
+    spec = SCHEMA[key]
+    if spec.type in ("float", "int", "float_list") and isinstance(raw, str):
+        raise spec_error(where, f"{shorten(raw)} is text; allowed numbers for a {spec.type} "
+                          "key (write 800, not \"800\")")
+    try:
+        value = spec.coerce(raw)
+        spec.check(value)
+    except ParamError as exc:
+        raise spec_error(where, str(exc)) from exc
+    return value
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case: its name (a label of the manifest) and the parameters it sets."""
+
+    name: str
+    values: dict
+
+
+def _cases(raw: Any, factors: tuple[Factor, ...]) -> tuple[Case, ...]:
+    """The ``cases`` entry: a mapping of names to parameters (nested or dotted, possibly
+    none: the base itself). A case may not set a factor's key (which of the two would
+    hold?) nor a seed key (the replicates set those)."""
+    if raw is None:
+        return ()
+    if not isinstance(raw, Mapping) or not raw:
+        raise spec_error("cases", f"{shorten(raw)}; allowed a mapping of names to "
+                          "parameters, e.g. {healthy: {}, outer: {fault.bearing_location: "
+                          "outer}}")
+    factor_keys = {f.key for f in factors}
+    out = []
+    for name, body in raw.items():
+        if not isinstance(name, str) or not name:
+            raise spec_error("cases", f"{shorten(name)}; allowed a name (text) for each case")
+        where = f"cases.{name}"
+        if not isinstance(body, (Mapping, type(None))):
+            raise spec_error(where, f"{shorten(body)}; allowed a mapping of parameter keys "
+                              "(nested or dotted), or {} for the base itself")
+        try:
+            flat = flatten(body or {}, strict=True)
+        except ParamError as exc:
+            raise spec_error(where, str(exc)) from exc
+        values = {}
+        for key, v in flat.items():
+            if key not in SCHEMA:
+                raise spec_error(where, f"unknown parameter {shorten(key)}.{suggest(key)}")
+            if key in SEED_KEYS:
+                raise spec_error(f"{where}.{key}", "a seed key; allowed in replicates.keys "
+                                  "or factors, which set the seeds")
+            if key in factor_keys:
+                raise spec_error(f"{where}.{key}", "a factor's key too; allowed in one of "
+                                  "the two")
+            values[key] = _value(key, v, f"{where}.{key}")
+        out.append(Case(name, values))
+    return tuple(out)
 
 
 def _draw(key: str, raw: Mapping[str, Any], index: int) -> list:
@@ -138,6 +192,7 @@ class DatasetSpec:
     factors: tuple[Factor, ...]
     seeds: tuple[int, ...]
     seed_keys: tuple[str, ...]
+    cases: tuple[Case, ...]
     duration_s: float
     transient_s: float
     start_ns: int
@@ -182,6 +237,7 @@ class DatasetSpec:
         if not isinstance(factors_raw, Mapping):
             raise spec_error("factors", "allowed a mapping of parameter keys to values")
         factors = tuple(Factor.of(str(k), v, i) for i, (k, v) in enumerate(factors_raw.items()))
+        cases = _cases(raw.get("cases"), factors)
         seeds, seed_keys = _replicates(raw.get("replicates") or {})
         seed_keys = _seed_keys_beside(factors, seed_keys, "replicates" in raw
                                       and "keys" in (raw.get("replicates") or {}))
@@ -206,11 +262,11 @@ class DatasetSpec:
         if channels and fmt != "npz":
             raise spec_error("channels", "applies to format npz (an MCAP member keeps "
                               "msgs_doc's layouts: choose its topics instead)")
-        if not any(raw.get(k) for k in ("base", "factors", "replicates")):
-            raise spec_error("(the whole spec)", "empty: no base, factors or replicates; "
-                              "allowed a spec as in docs/DATASETS.md")
+        if not any(raw.get(k) for k in ("base", "cases", "factors", "replicates")):
+            raise spec_error("(the whole spec)", "empty: no base, cases, factors or "
+                              "replicates; allowed a spec as in docs/DATASETS.md")
         spec = cls(source, raw, files_text, base.get("preset"), params_files, parameters,
-                   factors, seeds, seed_keys, float(raw.get("duration_s", 1.0)),
+                   factors, seeds, seed_keys, cases, float(raw.get("duration_s", 1.0)),
                    float(raw.get("transient_s", 0.3)), start_ns, topics, channels, fmt)
         spec._check_size()
         return spec
@@ -222,8 +278,10 @@ class DatasetSpec:
 
     @property
     def member_count(self) -> int:
-        """Members: the product of the factors' value counts times the replicates."""
-        return math.prod(len(f.values) for f in self.factors) * len(self.seeds)
+        """Members: the cases (one without) times the product of the factors' value
+        counts times the replicates."""
+        return (max(len(self.cases), 1) * math.prod(len(f.values) for f in self.factors)
+                * len(self.seeds))
 
     @property
     def digest(self) -> str:
