@@ -44,17 +44,33 @@ class Band:
 def band_envelope(x: np.ndarray, fs: float, lo_hz: float, hi_hz: float) -> np.ndarray:
     """The complex envelope of ``x`` (sampled at ``fs`` Hz) in the band [lo, hi] Hz: the
     positive frequencies of the band, shifted to 0 Hz, back in time."""
-    n = x.size
-    spec = np.fft.fft(np.asarray(x, dtype=float))
-    f = np.fft.fftfreq(n, 1.0 / fs)
-    keep = (f >= lo_hz) & (f < hi_hz)
-    if not keep.any():
-        raise ValueError(f"band [{lo_hz:g}, {hi_hz:g}] Hz holds no bin of {n} samples at "
-                         f"{fs:g} Hz")
-    analytic = np.zeros(n, dtype=complex)
-    analytic[keep] = 2.0 * spec[keep]
-    t = np.arange(n) / fs
-    return np.fft.ifft(analytic) * np.exp(-2j * np.pi * lo_hz * t)
+    return _Spectrum.of(x, fs).envelope(lo_hz, hi_hz)
+
+
+@dataclass(frozen=True)
+class _Spectrum:
+    """A signal's FFT, its bins' frequencies and its sample times: computed once for
+    every band of a kurtogram (one forward FFT, not one a band)."""
+
+    spec: np.ndarray
+    f: np.ndarray
+    t: np.ndarray
+    fs: float
+
+    @classmethod
+    def of(cls, x: np.ndarray, fs: float) -> _Spectrum:
+        n = np.asarray(x).size
+        return cls(np.fft.fft(np.asarray(x, dtype=float)), np.fft.fftfreq(n, 1.0 / fs),
+                   np.arange(n) / fs, fs)
+
+    def envelope(self, lo_hz: float, hi_hz: float) -> np.ndarray:
+        keep = (self.f >= lo_hz) & (self.f < hi_hz)
+        if not keep.any():
+            raise ValueError(f"band [{lo_hz:g}, {hi_hz:g}] Hz holds no bin of "
+                             f"{self.spec.size} samples at {self.fs:g} Hz")
+        analytic = np.zeros(self.spec.size, dtype=complex)
+        analytic[keep] = 2.0 * self.spec[keep]
+        return np.fft.ifft(analytic) * np.exp(-2j * np.pi * lo_hz * self.t)
 
 
 def spectral_kurtosis(c: np.ndarray) -> float:
@@ -85,8 +101,8 @@ def kurtogram(x: np.ndarray, fs: float, levels: int = 6) -> list[Band]:
     x = np.asarray(x, dtype=float)
     if x.size < 64 or not np.all(np.isfinite(x)):
         raise ValueError(f"{x.size} samples; allowed at least 64 finite samples")
-    x = x - x.mean()
-    return [Band(level, lo, hi, spectral_kurtosis(band_envelope(x, fs, lo, hi)))
+    spectrum = _Spectrum.of(x - x.mean(), fs)
+    return [Band(level, lo, hi, spectral_kurtosis(spectrum.envelope(lo, hi)))
             for level, lo, hi in kurtogram_bands(fs, levels)]
 
 
