@@ -5,6 +5,10 @@ not how clever a classifier can be: the simplest one that a reader can check by 
 Each class is the mean of its training rows after every feature is standardised with the
 training rows' mean and spread; a row belongs to the class whose mean is nearest
 (Euclidean). Nothing is fitted to the rows tested.
+
+Two helpers the studies share: each feature taken against a monitoring baseline (the
+median of reference rows, e.g. the healthy training members at the same speed), and
+held-out predictions with one classifier per group of rows (e.g. per speed).
 """
 
 from __future__ import annotations
@@ -66,3 +70,36 @@ def accuracy(y_true: Sequence, y_pred: Sequence) -> float:
     if t.size == 0:
         raise ValueError("no rows to score")
     return float(np.mean(t == p))
+
+
+def against_baseline(x: np.ndarray, groups: Sequence, reference: np.ndarray,
+                     signed: np.ndarray) -> np.ndarray:
+    """Each feature of ``x`` (rows, features) against a baseline per group of rows (a key
+    per row, e.g. its operating point): the median of that group's ``reference`` rows
+    (a mask). A feature is the log of its ratio to the baseline, or where ``signed`` (a
+    mask of features: those that may be negative or are in dB already) the difference."""
+    keys = list(groups)
+    out = np.empty_like(x)
+    for g in dict.fromkeys(keys):
+        rows = np.array([k == g for k in keys])
+        ref = np.median(x[rows & reference], axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.log(np.abs(x[rows]) / np.abs(ref))
+        out[rows] = np.where(signed, x[rows] - ref, ratio)
+    return out
+
+
+def predict_held_out(z: np.ndarray, y: Sequence, groups: Sequence, train: np.ndarray,
+                     test: np.ndarray) -> np.ndarray:
+    """Nearest-centroid predictions of the ``test`` rows (a mask), one classifier per
+    group of rows (a key per row; one key for all: one classifier), each fitted on its
+    group's ``train`` rows only."""
+    y = np.asarray(y)
+    keys = list(groups)
+    pred = np.empty(y.size, dtype=y.dtype)
+    for g in dict.fromkeys(keys):
+        mine = np.array([k == g for k in keys])
+        if (test & mine).any():
+            clf = NearestCentroid.fit(z[train & mine], y[train & mine])
+            pred[test & mine] = clf.predict(z[test & mine])
+    return pred[test]

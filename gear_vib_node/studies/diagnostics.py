@@ -26,7 +26,12 @@ from typing import Any
 
 import numpy as np
 
-from gear_vib_node.batch.classifier import NearestCentroid, accuracy, confusion
+from gear_vib_node.batch.classifier import (
+    accuracy,
+    against_baseline,
+    confusion,
+    predict_held_out,
+)
 from gear_vib_node.batch.dataset import read_manifest, run_dataset
 from gear_vib_node.batch.dataset_spec import DatasetSpec
 from gear_vib_node.batch.features import read_features, write_features
@@ -142,29 +147,17 @@ def baseline_normalised(x: np.ndarray, labels: list[dict[str, Any]],
     median, or for a signed feature the difference. Only training rows set the baseline."""
     signed = np.array([f in SIGNED for _ in range(x.shape[1] // len(FEATURES))
                        for f in FEATURES])
-    out = np.empty_like(x)
-    for point in {lab["point"] for lab in labels}:
-        rows = np.array([lab["point"] == point for lab in labels])
-        base = np.array([lab["point"] == point and lab["depth"] == 0.0
-                         and lab["seed"] in train_seeds for lab in labels])
-        ref = np.median(x[base], axis=0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.log(np.abs(x[rows]) / np.abs(ref))
-        out[rows] = np.where(signed, x[rows] - ref, ratio)
-    return out
+    healthy = np.array([lab["depth"] == 0.0 and lab["seed"] in train_seeds
+                        for lab in labels])
+    return against_baseline(x, [lab["point"] for lab in labels], healthy, signed)
 
 
 def _predict(z: np.ndarray, depth: np.ndarray, points: list, train: np.ndarray,
              test: np.ndarray, per_point: bool) -> np.ndarray:
     """Nearest-centroid predictions of the ``test`` rows, fitted on the ``train`` rows:
     one classifier for every operating point together, or one per point."""
-    groups = sorted(set(points)) if per_point else [None]
-    pred = np.full(depth.size, np.nan)
-    for g in groups:
-        mine = np.array([g is None or p == g for p in points])
-        clf = NearestCentroid.fit(z[train & mine], depth[train & mine])
-        pred[test & mine] = clf.predict(z[test & mine])
-    return pred[test]
+    return predict_held_out(z, depth, points if per_point else [None] * depth.size,
+                            train, test)
 
 
 def _scores(x: np.ndarray, labels: list[dict[str, Any]], rows: np.ndarray,
