@@ -199,17 +199,33 @@ def sources(path: Path) -> Iterator[tuple[Path, dict[str, str]]]:
     yield path, {}
 
 
+def _rows_of_each(files: list[Path], shaft: str, wanted: Sequence[str],
+                  workers: int) -> Iterator[list[dict]]:
+    """``file_rows`` of each file, in order: here, or on ``workers`` processes."""
+    if workers <= 1 or len(files) < 2:
+        for f in files:
+            yield file_rows(f, shaft, wanted)
+        return
+    from concurrent.futures import ProcessPoolExecutor
+    from itertools import repeat
+
+    with ProcessPoolExecutor(workers) as pool:
+        yield from pool.map(file_rows, files, repeat(shaft), repeat(tuple(wanted)))
+
+
 def write_features(path: Path, out: Path, shaft: str = "pinion",
-                   wanted: Sequence[str] = ()) -> int:
+                   wanted: Sequence[str] = (), workers: int = 1) -> int:
     """The indicators of every recording under ``path`` into the CSV ``out`` (labels
     first, then ROW_COLUMNS, INDICATORS and ENVELOPE_INDICATORS); returns the rows
-    written. An indicator
-    whose unit in INDICATORS is the signal's (rms, peak) is in the row's ``unit``."""
+    written. An indicator whose unit in INDICATORS is the signal's (rms, peak) is in the
+    row's ``unit``. ``workers`` > 1: that many processes, one recording each at a time
+    (the same table)."""
     rows: list[dict] = []
     labels: list[str] = []
     items = list(sources(path))
-    for k, (f, lab) in enumerate(items, 1):
-        for row in file_rows(f, shaft, wanted):
+    each = _rows_of_each([f for f, _ in items], shaft, wanted, workers)
+    for k, ((_, lab), found) in enumerate(zip(items, each, strict=True), 1):
+        for row in found:
             rows.append({**{c: v for c, v in lab.items() if c != "file"}, **row})
         labels = labels or [c for c in lab if c != "file"]
         if len(items) > 10 and (k % 10 == 0 or k == len(items)):
