@@ -164,15 +164,17 @@ def healthy():
     return _envelope_lines("none")
 
 
-@pytest.mark.parametrize("location, order, sidebands", [
-    ("outer", "bpfo", ()),
-    ("inner", "bpfi", (-1.0, 1.0)),
+@pytest.mark.parametrize("location, order, times, sidebands", [
+    ("outer", "bpfo", 1.0, ()),
+    ("inner", "bpfi", 1.0, (-1.0, 1.0)),
+    ("ball", "bsf", 2.0, ()),  # a ball strikes both races: 2 BSF
 ])
-def test_defect_lines_stand_at_the_catalogue_frequency(location, order, sidebands, healthy):
+def test_defect_lines_stand_at_the_catalogue_frequency(location, order, times, sidebands,
+                                                       healthy):
     f, a = _envelope_lines(location)
     fh, ah = healthy
     fr = SPEED_RPM / 60.0
-    line = TABLE["6205"].bearing.frequencies()[order] * fr
+    line = times * TABLE["6205"].bearing.frequencies()[order] * fr
     for h in (1, 2):
         db, at = line_db(f, a, h * line)
         assert abs(at - h * line) <= 0.015 * h * line

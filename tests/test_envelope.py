@@ -79,6 +79,37 @@ def test_without_impulses_the_envelope_has_no_line():
     assert line_db(freq, amp, 97.3)[0] < 10.0
 
 
+def test_the_record_s_ends_are_no_impulse():
+    """The FFT takes a record as periodic: where its last sample does not meet its first
+    (a tone that does not fit a whole number of periods, a slow drift), that jump is an
+    impulse in every band. Noise under such a tone and drift is not impulsive anywhere
+    above the tone, and shows no line."""
+    rng = np.random.default_rng(5)
+    n = int(FS)
+    t = np.arange(n) / FS
+    x = rng.normal(size=n) + 50 * np.sin(2 * np.pi * 383.3 * t + 0.4) + 30 * t
+    bands = [b for b in kurtogram(x, FS, levels=6) if b.lo_hz >= 2000.0]
+    assert max(b.kurtosis for b in bands) < 1.0  # 113 from the jump, untapered
+    band = best_band(x, FS, min_hz=2000.0)
+    freq, amp = squared_envelope_spectrum(x, FS, band)
+    assert line_db(freq, amp, 97.3)[0] < 10.0
+
+
+def test_the_decimated_envelopes_give_the_full_rate_kurtosis():
+    """Each band's envelope comes back at four times its width's rate, not the signal's,
+    and its kurtosis is taken between the window's ramps: within a few per cent of the
+    full rate's there."""
+    from gear_vib_node.dsp.envelope import TAPER, band_envelope, tapered
+
+    x = _bearing_like(97.3, 0.5)
+    ramp = int(0.5 * TAPER * x.size)
+    bands = kurtogram(x, FS, levels=5)
+    for b in bands[::4]:
+        c = band_envelope(tapered(x), FS, b.lo_hz, b.hi_hz)[ramp:x.size - ramp]
+        assert b.kurtosis == pytest.approx(spectral_kurtosis(c), rel=0.05, abs=0.01)
+    assert max(b.kurtosis for b in bands) > 1.0  # not only the noise's bands
+
+
 def test_bad_input_is_refused():
     with pytest.raises(ValueError, match="levels"):
         kurtogram_bands(FS, 0)

@@ -9,7 +9,18 @@ spectral kurtosis, K = <|c|^4> / <|c|^2>^2 - 2 of its complex envelope c, says h
 impulsive the signal is there (0 for Gaussian noise, -1 for a steady tone). Antoni computes
 the envelopes with a tree of quasi-analytic filters and decimation; here each band's
 envelope comes from the signal's FFT, kept over the band and shifted to 0 Hz (an ideal
-band-pass), which gives the same grid of bands at the cost of one inverse FFT per band.
+band-pass), which gives the same grid of bands. The kurtogram takes each band's envelope
+back at four times the band's width, not at the signal's rate (|c|^4 holds frequencies
+below twice the width): an inverse FFT of the band's bins only, with the moments of the
+full rate within a few per cent in the narrowest bands.
+
+The FFT takes the record as periodic, so a record whose last sample does not meet its
+first (a tone that does not fill it with whole periods, the shafts' slow swings) would
+carry a jump at its ends: an impulse in every band, far above a healthy bearing's
+kurtosis. Both the kurtogram and the squared envelope work on the record tapered at its
+ends (``tapered``: its mean removed, then a Tukey window, cosine ramps over TAPER of it),
+and the kurtogram takes each band's kurtosis between the ramps only: a ramp spreads a
+strong tone next to a band into it, at the record's ends, which would be impulsive too.
 
 The squared-envelope spectrum (Randall & Antoni 2011, "Rolling element bearing
 diagnostics: a tutorial", MSSP 25) is the spectrum of |c|^2, its mean removed; its lines
@@ -18,12 +29,14 @@ are reported in dB over the spectrum's floor (its median near the line).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 MAX_LEVEL = 8  # 2^8 = 256 bands at the finest level: 100 Hz wide at 51.2 kHz
 FLOOR_BINS = 50  # bins either side of a line whose median is its floor
+TAPER = 0.1  # the share of the record in the Tukey window's ramps (half at each end)
 
 
 @dataclass(frozen=True)
@@ -41,36 +54,48 @@ class Band:
         return 0.5 * (self.lo_hz + self.hi_hz)
 
 
+def _ramp(n: int) -> int:
+    """The samples in each of the window's two ramps."""
+    return int(0.5 * TAPER * n)
+
+
+def window(n: int) -> np.ndarray:
+    """A Tukey window of ``n`` samples: cosine ramps over TAPER of them, half at each
+    end, 1 between."""
+    w = np.ones(n)
+    ramp = _ramp(n)
+    if ramp:
+        rise = 0.5 * (1.0 - np.cos(np.pi * (np.arange(ramp) + 0.5) / ramp))
+        w[:ramp], w[n - ramp:] = rise, rise[::-1]
+    return w
+
+
+def tapered(x: np.ndarray) -> np.ndarray:
+    """``x`` less its mean, under the ``window``: its ends meet at 0 (see the module's
+    notes)."""
+    x = np.asarray(x, dtype=float)
+    return (x - x.mean()) * window(x.size)
+
+
+def _band_bins(f: np.ndarray, lo_hz: float, hi_hz: float, fs: float) -> np.ndarray:
+    """The FFT bins (their indices) of the band [lo, hi) Hz; ValueError when none."""
+    keep = np.flatnonzero((f >= lo_hz) & (f < hi_hz))
+    if keep.size == 0:
+        raise ValueError(f"band [{lo_hz:g}, {hi_hz:g}] Hz holds no bin of {f.size} "
+                         f"samples at {fs:g} Hz")
+    return keep
+
+
 def band_envelope(x: np.ndarray, fs: float, lo_hz: float, hi_hz: float) -> np.ndarray:
     """The complex envelope of ``x`` (sampled at ``fs`` Hz) in the band [lo, hi] Hz: the
     positive frequencies of the band, shifted to 0 Hz, back in time."""
-    return _Spectrum.of(x, fs).envelope(lo_hz, hi_hz)
-
-
-@dataclass(frozen=True)
-class _Spectrum:
-    """A signal's FFT, its bins' frequencies and its sample times: computed once for
-    every band of a kurtogram (one forward FFT, not one a band)."""
-
-    spec: np.ndarray
-    f: np.ndarray
-    t: np.ndarray
-    fs: float
-
-    @classmethod
-    def of(cls, x: np.ndarray, fs: float) -> _Spectrum:
-        n = np.asarray(x).size
-        return cls(np.fft.fft(np.asarray(x, dtype=float)), np.fft.fftfreq(n, 1.0 / fs),
-                   np.arange(n) / fs, fs)
-
-    def envelope(self, lo_hz: float, hi_hz: float) -> np.ndarray:
-        keep = (self.f >= lo_hz) & (self.f < hi_hz)
-        if not keep.any():
-            raise ValueError(f"band [{lo_hz:g}, {hi_hz:g}] Hz holds no bin of "
-                             f"{self.spec.size} samples at {self.fs:g} Hz")
-        analytic = np.zeros(self.spec.size, dtype=complex)
-        analytic[keep] = 2.0 * self.spec[keep]
-        return np.fft.ifft(analytic) * np.exp(-2j * np.pi * lo_hz * self.t)
+    n = x.size
+    spec = np.fft.fft(np.asarray(x, dtype=float))
+    keep = _band_bins(np.fft.fftfreq(n, 1.0 / fs), lo_hz, hi_hz, fs)
+    analytic = np.zeros(n, dtype=complex)
+    analytic[keep] = 2.0 * spec[keep]
+    t = np.arange(n) / fs
+    return np.fft.ifft(analytic) * np.exp(-2j * np.pi * lo_hz * t)
 
 
 def spectral_kurtosis(c: np.ndarray) -> float:
@@ -97,13 +122,24 @@ def kurtogram_bands(fs: float, levels: int) -> list[tuple[float, float, float]]:
 
 
 def kurtogram(x: np.ndarray, fs: float, levels: int = 6) -> list[Band]:
-    """The spectral kurtosis of every band of the 1/3-binary tree."""
+    """The spectral kurtosis of every band of the 1/3-binary tree, of the record
+    ``tapered``, between the window's ramps; each band's envelope at four times the
+    band's width (its bins alone, back in time; see the module's notes)."""
     x = np.asarray(x, dtype=float)
     if x.size < 64 or not np.all(np.isfinite(x)):
         raise ValueError(f"{x.size} samples; allowed at least 64 finite samples")
-    spectrum = _Spectrum.of(x - x.mean(), fs)
-    return [Band(level, lo, hi, spectral_kurtosis(spectrum.envelope(lo, hi)))
-            for level, lo, hi in kurtogram_bands(fs, levels)]
+    n = x.size
+    spec = np.fft.fft(tapered(x))
+    f = np.fft.fftfreq(n, 1.0 / fs)
+    ramp = _ramp(n)
+    out = []
+    for level, lo, hi in kurtogram_bands(fs, levels):
+        keep = _band_bins(f, lo, hi, fs)
+        m = 4 * keep.size
+        c = np.fft.ifft(spec[keep], n=m)
+        flat = c[math.ceil(ramp * m / n):math.floor((n - ramp) * m / n)]
+        out.append(Band(level, lo, hi, spectral_kurtosis(flat)))
+    return out
 
 
 def best_band(x: np.ndarray, fs: float, levels: int = 6, min_hz: float = 0.0,
@@ -124,10 +160,9 @@ def best_band(x: np.ndarray, fs: float, levels: int = 6, min_hz: float = 0.0,
 
 def squared_envelope_spectrum(x: np.ndarray, fs: float, band: Band
                               ) -> tuple[np.ndarray, np.ndarray]:
-    """(frequencies Hz, amplitudes) of the squared envelope of ``x`` in ``band``, its
-    mean removed (amplitudes in the signal's unit squared)."""
-    p = np.abs(band_envelope(np.asarray(x, dtype=float) - np.mean(x), fs, band.lo_hz,
-                             band.hi_hz)) ** 2
+    """(frequencies Hz, amplitudes) of the squared envelope of ``x`` (``tapered``) in
+    ``band``, its mean removed (amplitudes in the signal's unit squared)."""
+    p = np.abs(band_envelope(tapered(x), fs, band.lo_hz, band.hi_hz)) ** 2
     p -= p.mean()
     amp = np.abs(np.fft.rfft(p)) * 2.0 / p.size
     return np.fft.rfftfreq(p.size, 1.0 / fs), amp
