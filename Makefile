@@ -8,7 +8,8 @@ STAMP   := $(VENV)/.installed
 NETNS   := unshare -n env ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST sh -c
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: run test test-inner lint bench soak samples reproduce faults bearings diagnostics layouts clean
+.PHONY: run test test-inner lint bench soak samples reproduce faults bearings diagnostics bearing-diagnostics \
+	layouts clean
 
 # numba's on-disk cache tracks each kernel's own file, not the compilation policy in
 # jit.py: a policy change clears the cache
@@ -91,6 +92,13 @@ bearings: $(KSTAMP)
 diagnostics: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.studies.diagnostics --data out/diagnostics \
 		--out docs/figures/diagnostics --doc docs/DIAGNOSTICS.md
+
+# docs/DIAGNOSTICS.md, Bearings and shafts: bearing defects and an unbalance at three
+# speeds, the envelope indicators' separation and a baseline classifier (the dataset goes
+# to out/bearing_diagnostics; a LocalCluster on 127.0.0.1)
+bearing-diagnostics: $(KSTAMP)
+	$(BIN)/python -m gear_vib_node.studies.bearing_diagnostics --data out/bearing_diagnostics \
+		--out docs/figures/bearing_diagnostics --doc docs/DIAGNOSTICS.md
 
 # layouts/: the Foxglove and PlotJuggler layouts, generated from msgs_doc
 layouts: $(KSTAMP)

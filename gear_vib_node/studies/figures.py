@@ -1,5 +1,6 @@
 """The figures of the fault studies that only those studies draw (docs/FAULTS.md,
-docs/DIAGNOSTICS.md): a crack's severity trend and the indicators against crack depth."""
+docs/DIAGNOSTICS.md): a crack's severity trend, the indicators against crack depth, and
+how far each indicator sets each class apart from the healthy one."""
 
 from __future__ import annotations
 
@@ -62,4 +63,34 @@ def plot_indicator_trends(trends: Mapping[str, Any], indicators: Sequence[str],
     fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 6),
                fontsize=8)
     fig.suptitle(title, fontsize=11)
+    return save_figure(fig, out_png)
+
+
+def plot_separation(separation: Mapping[str, Any], features: Sequence[str],
+                    classes: Sequence[str], out_png: str | Path, title: str,
+                    cap: float = 10.0) -> Path:
+    """One panel per speed (``separation[speed][feature]["classes"][class]["d"]``): |d|
+    of each feature (rows) and class (columns), written in each cell, the colour capped
+    at ``cap``."""
+    speeds = list(separation)
+    fig = new_figure(figsize=(1.3 * len(classes) * len(speeds) + 2.5,
+                              0.32 * len(features) + 1.8), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(speeds), sharey=True))
+    image = None
+    for ax, speed in zip(axes, speeds, strict=True):
+        d = np.array([[abs(separation[speed][f]["classes"][c]["d"]) for c in classes]
+                      for f in features])
+        image = ax.imshow(np.minimum(d, cap), cmap="Blues", vmin=0.0, vmax=cap,
+                          aspect="auto")
+        for i in range(d.shape[0]):
+            for j in range(d.shape[1]):
+                ax.text(j, i, f"{d[i, j]:.1f}" if np.isfinite(d[i, j]) else "inf",
+                        ha="center", va="center", fontsize=7,
+                        color="white" if d[i, j] > cap / 2 else "black")
+        ax.set_xticks(range(len(classes)), [c.removeprefix("bearing_") for c in classes],
+                      rotation=30, fontsize=8)
+        ax.set_title(f"{speed} rpm", fontsize=10)
+    axes[0].set_yticks(range(len(features)), features, fontsize=8)
+    fig.colorbar(image, ax=list(axes), shrink=0.6, label=f"|d| (capped at {cap:g})")
+    fig.suptitle(title, fontsize=10)
     return save_figure(fig, out_png)
