@@ -22,7 +22,7 @@ def test_the_spec_has_the_classes_at_three_speeds_and_the_seeds_the_study_splits
     from gear_vib_node.batch.dataset_spec import DatasetSpec
 
     spec = DatasetSpec.read(study.SPEC)
-    assert spec.member_count == 11 * 3 * 6
+    assert spec.member_count == 12 * 3 * 6
     assert sorted(spec.seeds) == sorted(study.TRAIN_SEEDS + study.TEST_SEEDS)
     assert not set(study.TRAIN_SEEDS) & set(study.TEST_SEEDS)
     members = members_of(spec)  # each resolved and checked: the unbalance at 1800 rpm too
@@ -36,7 +36,9 @@ def test_the_spec_has_the_classes_at_three_speeds_and_the_seeds_the_study_splits
     for kind in ("bearing_outer", "bearing_inner", "bearing_ball"):
         assert per_class[kind] == {(w, s) for w in widths for s in speeds}
     unbalanced = next(m for m in members if m.labels["fault"] == "unbalance")
-    assert unbalanced.labels["pinion_unbalance_g_mm"] == 60.0
+    assert unbalanced.labels["pinion_unbalance_g_mm"] == 300.0
+    misaligned = next(m for m in members if m.labels["fault"] == "misalignment")
+    assert misaligned.labels["misalignment_um"] == 100.0
     assert json.loads(unbalanced.params_json)["supports.bearing_model"] == "ball"
 
 
@@ -112,7 +114,7 @@ def test_the_baseline_is_the_healthy_training_members_at_the_same_speed():
 def test_the_classifier_tells_the_defects_and_not_two_classes_drawn_alike():
     x, labels = _table(np.random.default_rng(4))
     clf = study.classify(x, labels)
-    assert clf["classes"] == list(study.CLASSES)
+    assert clf["classes"] == [c for c in study.CLASSES if c != "misalignment"]
     for variant in ("per_speed", "pooled"):
         m = np.array(clf[variant]["all"]["confusion"])
         assert m.sum() == clf[variant]["all"]["test_rows"] == 2 * 6 * 3

@@ -195,3 +195,18 @@ def test_condition_indicators_refuses_too_few_revolutions():
     theta = _angle(3, 256)
     with pytest.raises(ValueError, match="records"):
         ind.condition_indicators(np.sin(Z * theta), theta, Z, records=4)
+
+
+def test_order_amplitudes_read_the_shafts_1x_and_2x():
+    """A signal of 0.3 at once and 0.05 at twice per revolution, under a mesh tone and
+    noise: order_1x and order_2x give those amplitudes, whatever their phases."""
+    rng = np.random.default_rng(2)
+    per_rev, revs = 512, 20
+    angle = np.arange(per_rev * revs) * 2 * np.pi / per_rev
+    x = (0.3 * np.cos(angle + 0.4) + 0.05 * np.sin(2 * angle - 1.0)
+         + np.sin(23 * angle) + rng.normal(0.0, 0.2, angle.size))
+    out = ind.condition_indicators(x, angle, 23)
+    assert out["order_1x"] == pytest.approx(0.3, rel=0.03)
+    assert out["order_2x"] == pytest.approx(0.05, rel=0.15)
+    with pytest.raises(ValueError, match="order 0"):
+        ind.order_amplitude(np.zeros(64), 0)

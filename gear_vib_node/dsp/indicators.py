@@ -377,6 +377,16 @@ def sideband_energy_ratio(x: np.ndarray, angle: np.ndarray, mesh_order: int,
     return float(sum(bands.values())) / mesh if mesh > 0.0 else float("nan")
 
 
+def order_amplitude(tsa: np.ndarray, order: int) -> float:
+    """The amplitude (the signal's unit, zero to peak) of shaft ``order`` in the
+    synchronous average over one revolution: what a vibration analyst reads at 1x
+    (unbalance, run-out) and 2x (misalignment)."""
+    if int(order) != order or not 1 <= order < tsa.size // 2:
+        raise ValueError(f"order {order}: allowed 1 .. {tsa.size // 2 - 1} for a TSA of "
+                         f"{tsa.size} points")
+    return float(2.0 * np.abs(np.fft.rfft(tsa)[int(order)]) / tsa.size)
+
+
 X_UNIT = "x"  # in INDICATORS: the unit of the signal itself (e.g. m/s^2 for acc_y1)
 
 INDICATORS: dict[str, tuple[str, str]] = {
@@ -394,6 +404,9 @@ INDICATORS: dict[str, tuple[str, str]] = {
     "energy_ratio": ("1", "RMS of the difference signal / RMS of the regular signal"),
     "sideband_energy_ratio": ("1", "sum of the sidebands z +- 1..6 / the mesh amplitude "
                                    "(Hanna et al.)"),
+    "order_1x": (X_UNIT, "amplitude of the shaft's 1st order in the TSA (unbalance, "
+                         "run-out)"),
+    "order_2x": (X_UNIT, "amplitude of the shaft's 2nd order in the TSA (misalignment)"),
     "revolutions": ("1", "complete shaft revolutions used"),
 }
 
@@ -430,6 +443,7 @@ def condition_indicators(x: np.ndarray, angle: np.ndarray, mesh_order: int, reco
         "energy_ratio": energy_ratio(tsa, mesh_order),
         "sideband_energy_ratio": sideband_energy_ratio(x, angle, mesh_order,
                                                        per_rev=per_rev),
+        "order_1x": order_amplitude(tsa, 1), "order_2x": order_amplitude(tsa, 2),
         "revolutions": float(n),
     }
     return {name: out[name] for name in INDICATORS}

@@ -2,7 +2,7 @@
 
 1. Makes the dataset of ``datasets/bearing_diagnostics.yaml`` on 2 workers (timed): a
    healthy gearbox, outer-race, inner-race and ball defects of the pinion's bearing at
-   CWRU's three widths, an unbalanced pinion, at three speeds and six seeds;
+   CWRU's three widths, an unbalanced pinion, a misaligned one, at three speeds and six seeds;
 2. computes the indicators of the pinion bearing's accelerometer (``write_features``):
    the envelope lines of the pinion's bearing and the raw signal's statistics;
 3. per speed, each indicator's mean and spread per class (over the seeds and the
@@ -52,14 +52,16 @@ TEST_SEEDS = (3, 4, 5)
 HEALTHY = "healthy"
 # the confusion matrices' order; a class the dataset has and this list has not (a new
 # fault kind in the spec) comes after these, by name
-CLASSES = (HEALTHY, "bearing_outer", "bearing_inner", "bearing_ball", "unbalance")
+CLASSES = (HEALTHY, "bearing_outer", "bearing_inner", "bearing_ball", "unbalance",
+           "misalignment")
 SIGNAL = "sensor_pinion_bearing_y"
 ENVELOPE = ("spectral_kurtosis", "bpfo_1x_db", "bpfo_2x_db", "bpfo_3x_db", "bpfi_1x_db",
             "bpfi_2x_db", "bpfi_3x_db", "bpfi_lsb_db", "bpfi_usb_db", "bsf2_1x_db",
             "bsf2_2x_db", "bsf2_3x_db", "bsf2_lsb_db", "bsf2_usb_db")
-# the raw signal's statistics, for what is no impulse (an unbalance: no 1x order level
-# among the indicators yet); positive, compared by the log of the ratio
-TIME = ("rms", "kurtosis", "crest_factor")
+# the raw signal's statistics and the shaft's 1x and 2x order levels in the synchronous
+# average, for what is no impulse (an unbalance, a misalignment); positive, compared by
+# the log of the ratio
+TIME = ("rms", "kurtosis", "crest_factor", "order_1x", "order_2x")
 FEATURES = ENVELOPE + TIME
 PAGE = "bearing-diagnostics"  # the markers of the generated part (pages/markers.py)
 
