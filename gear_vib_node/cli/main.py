@@ -20,12 +20,21 @@ import warnings
 from collections.abc import Callable, Sequence
 
 from gear_vib_node import __version__
-from gear_vib_node.cli import batch, bearings, figures, params, recordings, ros, simulate
+from gear_vib_node.cli import (
+    batch,
+    bearings,
+    export,
+    figures,
+    params,
+    recordings,
+    ros,
+    simulate,
+)
 from gear_vib_node.cli.options import EXIT_USAGE
 from gear_vib_node.errors import UserError
 from gear_vib_node.host.extras import missing_extra
 
-VERB_MODULES = (simulate, ros, recordings, batch, figures, params, bearings)
+VERB_MODULES = (simulate, ros, recordings, batch, export, figures, params, bearings)
 VERBS: dict[str, Callable[[argparse.Namespace], int]] = {
     name: command for module in VERB_MODULES for name, command in module.VERBS.items()}
 COMMANDS = tuple(VERBS)

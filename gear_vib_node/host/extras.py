@@ -17,6 +17,7 @@ EXTRAS = {
     "matplotlib": "plot",
     "dask": "sweep", "distributed": "sweep",
     "foxglove": "foxglove",
+    "pyarrow": "export", "h5py": "export",
 }
 
 
