@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml gear_vib_node/jit.py
 	find gear_vib_node -name '*.nbi' -delete -o -name '*.nbc' -delete
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[test,ros,mcap,plot,sweep,foxglove]"
+	$(BIN)/pip install --quiet -e ".[test,ros,mcap,plot,sweep,foxglove,export]"
 	touch $(STAMP)
 
 # ... and the cache is keyed on each kernel's own file, while a kernel carries the code of
