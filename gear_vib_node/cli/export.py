@@ -24,7 +24,8 @@ def build(sub) -> None:
     ex = sub.add_parser("export", help="a dataset folder as Parquet, HDF5 or CWRU .mat "
                         "files, with train/val/test splits (docs/DATASETS.md, Export)")
     ex.add_argument("dataset", metavar="DATASET_DIR", help="a folder of gear-vib dataset")
-    ex.add_argument("--format", required=True, choices=names(),
+    # the registry checks the name (one line, as every other bad argument), not argparse
+    ex.add_argument("--format", required=True, metavar="|".join(names()),
                     help="; ".join(f"{f.name}: {f.help}" for f in FORMATS))
     ex.add_argument("--out", required=True, metavar="PATH",
                     help="the export's folder (new; an export's is replaced with --force)")
@@ -45,7 +46,7 @@ def build(sub) -> None:
                     help="parquet: a window every S seconds (default: --window-s)")
     ex.add_argument("--rows-per-file", type=int, default=None, metavar="N",
                     help="parquet: a new part after N rows (default: ~256 MiB a part)")
-    ex.add_argument("--dtype", choices=DTYPES, default=None,
+    ex.add_argument("--dtype", default=None, metavar="|".join(DTYPES),
                     help="parquet, hdf5: the samples' type (default float32)")
     ex.add_argument("--channels", type=_channel_list, default=(), metavar="A,B",
                     help="parquet, hdf5: the channels (default: the sensor columns, "

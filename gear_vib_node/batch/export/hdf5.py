@@ -45,9 +45,9 @@ class Hdf5(ExportFormat):
         cells = {}
         with h5py.File(folder / FILE, "w", track_order=True) as f:
             f.attrs["gear_vib_node"] = json.dumps(plan.meta, default=str)
-            members = f.create_group("members")
+            members = f.create_group("members", track_order=True)
             for m, streams in plan.streams():
-                g = members.create_group(m.id)
+                g = members.create_group(m.id, track_order=True)
                 for key, value in {"member": m.id, "split": m.split, **m.labels}.items():
                     g.attrs[key] = value
                 g.attrs["parameters"] = json.dumps(m.params)
@@ -59,7 +59,7 @@ class Hdf5(ExportFormat):
                     d.attrs.update({"unit": s.unit, "sample_rate_hz": s.rate_hz,
                                     "t0_s": s.t0_s})
                 cells[m.id] = {"export_file": FILE, "hdf5_group": g.name}
-            self._manifest(f.create_group("manifest"), plan)
+            self._manifest(f.create_group("manifest", track_order=True), plan)
         return cells
 
     def _manifest(self, group: Any, plan: Plan) -> None:

@@ -17,6 +17,7 @@ import csv
 import json
 import os
 import shutil
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,7 @@ from typing import Any
 
 from gear_vib_node.batch.dataset_spec import package_version
 from gear_vib_node.batch.export import get
-from gear_vib_node.batch.export.kind import ExportFormat, Member, Plan, Settings
+from gear_vib_node.batch.export.kind import DTYPES, ExportFormat, Member, Plan, Settings
 from gear_vib_node.batch.export.members import (
     Stream,
     default_channels,
@@ -72,6 +73,9 @@ def export(dataset: str | Path, fmt: str, out: str | Path, settings: Settings,
     plan.meta.update(format=kind.name, dtype=kind.dtype(settings),
                      split_counts=counts(splits), holdout=list(holdouts), val=val,
                      test=test)
+    if not holdouts and "test" not in splits.values():
+        warnings.warn("one replicate seed: no test split (give --holdout KEY=V1,V2, or "
+                      "more replicates)", stacklevel=2)
     work = target.parent / f".{target.name}.part-{os.getpid()}"
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir()
@@ -89,6 +93,8 @@ def export(dataset: str | Path, fmt: str, out: str | Path, settings: Settings,
 
 def _check_numbers(settings: Settings, val: float, test: float | None) -> None:
     """The options' ranges (the format's own checks come with its plan)."""
+    if settings.dtype is not None and settings.dtype not in DTYPES:
+        raise UserError(f"--dtype {shorten(settings.dtype)}: allowed {' or '.join(DTYPES)}")
     for flag, v in (("--window-s", settings.window_s), ("--hop-s", settings.hop_s)):
         if v is not None and not 0 < v <= 1e6:
             raise UserError(f"{flag}: {v:g} is out of range; allowed (0, 1e6] s")

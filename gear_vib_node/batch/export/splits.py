@@ -15,7 +15,6 @@
 from __future__ import annotations
 
 import hashlib
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -94,9 +93,7 @@ def _test_by_seed(source: Source, share: float) -> set[str]:
     """The members of the last seeds (sorted by value) in test."""
     seeds = sorted({r.get("seed", "") for r in source.rows}, key=_order)
     if len(seeds) < 2:
-        warnings.warn("one replicate seed: no test split (give --holdout KEY=V, or more "
-                      "replicates)", stacklevel=3)
-        return set()
+        return set()  # no test split: the runner says so once everything is checked
     n = min(max(round(share * len(seeds)), 1), len(seeds) - 1)
     held = set(seeds[-n:])
     return {r["member"] for r in source.rows if r.get("seed", "") in held}
