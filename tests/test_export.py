@@ -349,6 +349,26 @@ def test_members_without_sensors_export_the_model_and_cwru_says_what_is_missing(
         assert "dte_loa" in f["members/m00000"] and "sensor_t" not in f["members/m00000"]
 
 
+def test_a_broken_member_is_one_line_and_leaves_nothing(work, capsys, tmp_path):
+    """A truncated member is refused before writing; a member that lacks a channel the
+    first has is found while writing, and the half-made export is removed."""
+    import shutil
+
+    data = tmp_path / "data"
+    shutil.copytree(work / "tiny", data)
+    with np.load(data / "m00003.npz") as z:
+        np.savez(data / "m00003.npz", **{k: z[k] for k in z.files if k != CHANNELS[1]})
+    line = _one_line_error(capsys, ["export", str(data), "--format", "parquet", "--out",
+                                    str(tmp_path / "out"), *HOLD])
+    assert f"member m00003: has no channel {CHANNELS[1]}" in line
+    blob = (data / "m00002.npz").read_bytes()
+    (data / "m00002.npz").write_bytes(blob[: len(blob) // 2])
+    line = _one_line_error(capsys, ["export", str(data), "--format", "hdf5", "--out",
+                                    str(tmp_path / "out"), *HOLD])
+    assert "m00002.npz" in line and "truncated" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["data"]  # no out, no .part
+
+
 def test_the_export_imports_no_numba(work, tmp_path):
     """The export's import graph, run in a fresh interpreter, holds no numba or rclpy."""
     code = ("import sys; from gear_vib_node.batch.export.runner import export; "

@@ -12,6 +12,7 @@ import sys
 
 from gear_vib_node.batch.export import FORMATS, names
 from gear_vib_node.batch.export.kind import DTYPES
+from gear_vib_node.cli.options import EXIT_INTERRUPTED
 
 
 def _channel_list(text: str) -> tuple[str, ...]:
@@ -62,8 +63,13 @@ def cmd_export(args: argparse.Namespace) -> int:
 
     settings = Settings(args.dtype, args.window_s, args.hop_s, args.rows_per_file,
                         args.rate, args.channels)
-    done = export(args.dataset, args.format, args.out, settings, args.holdout, args.val,
-                  args.test, args.force, args.skip_failed)
+    try:
+        done = export(args.dataset, args.format, args.out, settings, args.holdout, args.val,
+                      args.test, args.force, args.skip_failed)
+    except KeyboardInterrupt:
+        # the export's hidden folder is gone already (runner.export's finally)
+        print(f"gear-vib: export interrupted; {args.out} was not written", file=sys.stderr)
+        return EXIT_INTERRUPTED
     split = ", ".join(f"{n} {s}" for s, n in done.splits.items())
     print(f"wrote {done.out}: {sum(done.splits.values())} members ({split}) in "
           f"{done.files} {args.format} files", file=sys.stderr)

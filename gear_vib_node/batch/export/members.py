@@ -90,6 +90,7 @@ def recorded_streams(path: Path, params: dict[str, Any]) -> dict[str, Stream]:
 
 
 def _npz_streams(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """An npz member's per-sample arrays, name -> (its time column in s, samples)."""
     arrays = read_npz(path)
     model = [n for n in arrays if n in CHANNELS or n in TACHO]
     sensors = [n for n in arrays if is_sensor(n)]
@@ -105,6 +106,7 @@ def _npz_streams(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 
 def _mcap_streams(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """An MCAP member's sample topics' columns, named as in an npz, -> (t in s, samples)."""
     from gear_vib_node.recording.reader import load
 
     rec = load(path, strict=True)  # a torn member is not exported as if it were whole

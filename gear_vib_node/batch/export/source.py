@@ -103,6 +103,7 @@ def _not_done(rows: list[dict[str, str]], members: int) -> list[str]:
 
 
 def _listed(ids: list[str], limit: int = 5) -> str:
+    """The first ``limit`` ids, and how many more."""
     return ", ".join(ids[:limit]) + (f" and {len(ids) - limit} more" if len(ids) > limit
                                      else "")
 

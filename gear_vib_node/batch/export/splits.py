@@ -100,6 +100,7 @@ def _test_by_seed(source: Source, share: float) -> set[str]:
 
 
 def _member_hash(member: str) -> str:
+    """The order of the validation draw: SHA-256 of the id, the same everywhere."""
     return hashlib.sha256(member.encode()).hexdigest()
 
 
