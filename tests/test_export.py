@@ -136,6 +136,21 @@ def test_parquet_windows_are_the_members_samples_at_their_hop(work):
             assert math.isclose(r["start_s"], arrays["sensor_t"][k * h], rel_tol=1e-12)
 
 
+def test_parts_end_at_a_members_end_and_the_folder_reads_whole(work, tmp_path):
+    out = tmp_path / "parts"
+    cli("export", str(work / "tiny"), "--format", "parquet", "--out", str(out), "--window-s",
+        str(WINDOW), "--hop-s", str(HOP), "--rows-per-file", "7", *HOLD)
+    with open(out / "_manifest.csv", newline="") as fh:
+        part_of = {r["member"]: r["export_file"] for r in csv.DictReader(fh)}
+    parts = sorted(p.name for p in out.glob("*.parquet"))
+    assert parts == ["part-00000.parquet", "part-00001.parquet"]  # 6 rows a member
+    assert sorted(set(part_of.values())) == parts
+    for part in parts:
+        members = set(pq.read_table(out / part)["member"].to_pylist())
+        assert members == {m for m, p in part_of.items() if p == part} and len(members) == 2
+    assert pq.read_table(out).equals(pq.read_table(work / "tiny-windows"))
+
+
 def test_an_mcap_members_export_is_what_the_reader_loads(work):
     from gear_vib_node.recording.reader import load
 
@@ -347,6 +362,26 @@ def test_members_without_sensors_export_the_model_and_cwru_says_what_is_missing(
         d = f["members/m00000/acc_y1"]
         assert d.attrs["unit"] == "m/s^2" and d.attrs["sample_rate_hz"] == 51200.0
         assert "dte_loa" in f["members/m00000"] and "sensor_t" not in f["members/m00000"]
+
+
+def test_columns_the_manifest_gains_are_carried_as_labels(work, tmp_path):
+    """A manifest with more columns (base parameters, rates) exports them, typed."""
+    import shutil
+
+    data = tmp_path / "data"
+    shutil.copytree(work / "tiny", data)
+    rows = list(manifest(data).values())
+    with open(data / "manifest.csv", "w", newline="") as fh:
+        columns = [*rows[0], "mesh.stiffness_model", "sensor_rate_hz"]
+        w = csv.DictWriter(fh, fieldnames=columns)
+        w.writeheader()
+        w.writerows({**r, "mesh.stiffness_model": "potential_energy",
+                     "sensor_rate_hz": "25600.0"} for r in rows)
+    cli("export", str(data), "--format", "parquet", "--out", str(tmp_path / "p"), *HOLD)
+    table = pq.read_table(tmp_path / "p")
+    assert table["mesh.stiffness_model"].to_pylist() == ["potential_energy"] * 4
+    assert table["sensor_rate_hz"].to_pylist() == [25600.0] * 4
+    assert "sha256" not in table.column_names and "file" not in table.column_names
 
 
 def test_a_broken_member_is_one_line_and_leaves_nothing(work, capsys, tmp_path):
