@@ -88,6 +88,26 @@ def test_the_1x_line_rises_with_the_unbalance():
     assert abs(one - healthy) == pytest.approx(static * w * w, rel=0.5)
 
 
+def test_the_1x_line_grows_with_speed_as_a_rotating_force_does():
+    """U w^2: at 1.5 times the speed the force is 2.25 times larger, and the pinion's
+    acceleration at 1x, w^2 times its excursion U w^2 / (k - m w^2), 1.5^4 times larger
+    but for the approach to the support's resonance (a few per mille here)."""
+    base = Params.resolve(overrides={"model.kind": "traditional", "model.friction": False,
+                                     "model.fractal": False, "model.gravity": False,
+                                     "solver.rtol": 1e-9, "solver.atol": 1e-13})
+    lines = {}
+    for rpm in (1000.0, 1500.0):
+        at = base.updated({"operating.speed_rpm": rpm})
+        healthy, faulty = (_line_at_1x(at.updated({"fault.pinion_unbalance_g_mm": v}),
+                                       "acc_x1") for v in (0.0, 1000.0))
+        lines[rpm] = abs(faulty - healthy)
+    p = pack(base).p
+    w_n2 = p[P.KXY] / p[P.M1]
+    w1, w2 = (rpm * math.pi / 30.0 for rpm in (1000.0, 1500.0))
+    expect = (w2 / w1) ** 4 * (w_n2 - w1 * w1) / (w_n2 - w2 * w2)
+    assert lines[1500.0] / lines[1000.0] == pytest.approx(expect, rel=0.05), (lines, expect)
+
+
 def test_a_force_the_mesh_cannot_hold_is_refused():
     params = Params.resolve(overrides={"operating.pinion_torque": 1.0,
                                        "operating.speed_rpm": 6000.0})
