@@ -188,6 +188,25 @@ def test_a_live_speed_change_ramps_at_its_rate():
     assert rows[0, 1] == pytest.approx(1000.0, abs=0.1)  # in force, not the target
 
 
+def test_the_condition_carries_a_held_speed_and_torque_as_given():
+    """Held, the speed and the torque in force are the keys' values to the bit, not their
+    round trip through rad/s and the gear side (800 rpm came back 800.0000000000001, 16
+    N*m 16.000000000000004): the condition prints what the manifest prints. After a ramp
+    ends, its target likewise; in its course, the ramp's value."""
+    params = _params(operating__speed_rpm=800.0, operating__pinion_torque=16.0,
+                     operating__speed_ramp_rpm_per_s=20000.0, model__fractal=False)
+    sim = Simulation(params)
+    first = sim.run_for(0.01).condition_rows()
+    assert (first[0, 1], first[0, 2]) == (800.0, 16.0)
+    sim.update(params.updated({"operating.speed_rpm": 7.0 + 800.0,
+                               "operating.pinion_torque": 32.0}))
+    during = sim.run_for(0.0002).condition_rows()  # a 0.35 ms ramp: still in its course
+    assert 800.0 < during[-1, 1] < 807.0
+    sim.run_for(0.01)
+    after = sim.run_for(0.01).condition_rows()  # a chunk's row is at its start
+    assert (after[0, 1], after[0, 2]) == (807.0, 32.0)
+
+
 def test_a_stepped_ramp_of_another_key_lands_on_its_steps(tmp_path):
     path = _write(tmp_path, """
 steps:

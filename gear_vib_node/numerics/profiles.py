@@ -93,6 +93,13 @@ def load_at(load: np.ndarray, t2: float, t: float) -> float:
     return float(load[1, k] + (load[2, k] * ts if ts > 0.0 else 0.0))
 
 
+def held(profile: np.ndarray, t: float) -> bool:
+    """Whether a speed or load profile (Packed.motion, Packed.load) holds its last value
+    at t (s): it has no segment, or t is past the start of its last one, whose rate is 0.
+    Its value is then the parameter's own, not the rate or torque it was converted to."""
+    return profile.shape[1] == 0 or (t >= profile[0, -1] and profile[2, -1] == 0.0)
+
+
 @dataclass
 class RandomLoad:
     """Ornstein-Uhlenbeck torque (N*m on the pinion side): standard deviation ``sigma``,

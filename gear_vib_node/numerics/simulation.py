@@ -41,6 +41,7 @@ from gear_vib_node.numerics.profiles import (
     LoadProfile,
     RandomLoad,
     SpeedProfile,
+    held,
     load_at,
     speed_at,
 )
@@ -210,10 +211,17 @@ class Simulation:
         return self.scenario.stop_at if self.scenario is not None else None
 
     def in_force(self, t: float) -> dict[str, float]:
-        """The speed (rpm) and torque (N*m) in force at t: a ramp's value, not its target."""
+        """The speed (rpm) and torque (N*m) in force at t: a ramp's value, not its target.
+
+        Held (no ramp in its course), each is its key's value as given: converted to the
+        packed rad/s or gear-side torque and back it would not be (800 rpm came back as
+        800.0000000000001), and the condition must print what the manifest prints."""
         p = self._packed.p
-        return {"speed_rpm": speed_at(self._motion, p[P.OMEGA1], t) * RPM,
-                "pinion_torque": load_at(self._load, p[P.T2], t) * p[P.Z1] / p[P.Z2]}
+        speed = (float(self.params[SPEED]) if held(self._motion, t)
+                 else speed_at(self._motion, p[P.OMEGA1], t) * RPM)
+        torque = (float(self.params[TORQUE]) if held(self._load, t)
+                  else load_at(self._load, p[P.T2], t) * p[P.Z1] / p[P.Z2])
+        return {"speed_rpm": speed, "pinion_torque": torque}
 
     def _condition_now(self, t: float) -> np.ndarray:
         return np.array(condition_row(self.params, t, self.in_force(t)))
