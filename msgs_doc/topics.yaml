@@ -93,7 +93,10 @@ topics:
       sensor.locations (location_direction, in m/s^2; with sensor.output volts or both,
       location_direction_v in V); the defaults are listed here. The filter's delay is
       removed: a row is aligned with the model's channels at the same t, and the stream
-      runs about 1.1 ms behind the model. No topic when sensor.locations is empty.
+      runs about 1.1 ms behind the model. An offline run (gear-vib simulate, a dataset)
+      is simulated 1.1 ms past its end, so its last message brings the sensor up to the
+      last model sample (duration x the sensor rate rows); the node's stream has no end.
+      No topic when sensor.locations is empty.
   condition:
     type: std_msgs/msg/Float64MultiArray
     qos: {reliability: reliable, depth: 10}

@@ -190,6 +190,35 @@ def test_sensor_output_is_the_same_however_the_run_is_cut(tmp_path):
     assert np.allclose(np.diff(fine["sensor_t"]), 1 / RATE, rtol=0, atol=1e-12)
 
 
+def test_an_offline_run_has_a_sensor_sample_up_to_its_last_model_sample(tmp_path):
+    """The anti-alias window reaches 58 internal samples past a sensor sample: a run is
+    simulated that much past its end, so its sensor has duration x rate rows (10211 of
+    10240 for 0.4 s before), up to the last model sample, in the npz and the MCAP alike;
+    they are the first rows of a longer run's, and the model's channels end where they
+    did."""
+    from gear_vib_node.recording.reader import load
+    from gear_vib_node.runtime.offline import run_offline
+    from gear_vib_node.runtime.outlets import McapOutlet, NpzOutlet
+
+    params = Params.resolve(overrides={"model.fractal": False, "output.chunk_s": 0.03})
+    files = {}
+    for name, duration in (("short", 0.1), ("long", 0.15)):
+        npz, mcap = tmp_path / f"{name}.npz", tmp_path / f"{name}.mcap"
+        run_offline(params, duration, [NpzOutlet(npz), McapOutlet(mcap, params)], 0.01)
+        with np.load(npz) as z:
+            files[name] = {k: z[k] for k in ("t", "sensor_t", "sensor_pinion_bearing_y")}
+        files[name]["mcap"] = load(mcap).topics["/sensor"]
+    short, long = files["short"], files["long"]
+    assert short["t"].size == 5120 and short["sensor_t"].size == 2560  # 0.1 s x 25.6 kHz
+    assert short["sensor_t"][-1] == short["t"][-1]  # the run's last sample is even
+    assert np.array_equal(short["mcap"]["t"], short["sensor_t"])
+    assert np.array_equal(short["mcap"]["pinion_bearing_y"], short["sensor_pinion_bearing_y"])
+    n = short["sensor_t"].size
+    assert np.array_equal(long["sensor_pinion_bearing_y"][:n], short["sensor_pinion_bearing_y"])
+    assert np.array_equal(long["t"][:short["t"].size], short["t"])
+    assert SensorChain(params).lookahead_samples == 58
+
+
 def test_sensor_keys_are_checked_by_name():
     with pytest.raises(ParamError, match="sensor.range_g: 3 values for 2 sensors"):
         Params.resolve(overrides={"sensor.range_g": "10,20,30"})

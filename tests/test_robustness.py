@@ -968,9 +968,9 @@ def test_start_time_sets_metadata_and_every_log_time(dated):
     from gear_vib_node.contract.topics import sample_topics
 
     # 6 chunks, each with one message per sample topic, the tachometer, the sensor (its
-    # first sample is stamped with its own time, checked above) and the condition, and a
-    # pulse table for each chunk with a pulse (1000 rpm: at 0.06, 0.12, 0.18, 0.24 s)
-    assert n_samples == 6 * (len(sample_topics()) + 3) and n_spectra == 1 and n_pulses == 4
+    # first sample stamped with its own time, checked above; +1: the look-ahead's) and the
+    # condition, and a pulse table per chunk with a pulse (1000 rpm: 0.06, 0.12, 0.18, 0.24 s)
+    assert n_samples == 6 * (len(sample_topics()) + 3) + 1 and n_spectra == 1 and n_pulses == 4
     assert n_summaries == 6
 
 

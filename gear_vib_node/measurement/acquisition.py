@@ -6,7 +6,8 @@ sensor rate, then an ADC that clips and quantises the voltage.
   its rate) on, its delay removed (filters.FirDecimator): sample j of the sensor is the
   filtered voltage at t = j D / fs_internal, aligned with the model's channels and the
   tachometer. So the sensor stream runs L = (taps - 1) / 2 internal samples behind the
-  model (about 1.1 ms at the defaults); a run's last L samples have no sensor sample.
+  model (about 1.1 ms at the defaults); an offline run is simulated L samples past its
+  end for its last sensor samples (runtime/offline.py).
 - ADC: ``daq.bits`` bits over ``daq.full_scale_range_v`` (from -FSR/2 to +FSR/2): one
   code is FSR / 2^bits; codes beyond the range clip (counted).
 """

@@ -5,6 +5,10 @@ decimated to the sensor rate.
 
 ``SensorChain.process`` takes chunks in order and returns the sensor samples whose
 anti-alias window is complete: the same samples, bit for bit, however the run is cut.
+A sample's window reaches ``lookahead_samples`` internal samples past it, so a stream
+runs that far behind the model; a run that ends (runtime/offline.py) is simulated that
+much further, and those rows complete exactly the sensor samples up to its last output
+sample.
 """
 
 from __future__ import annotations
@@ -93,7 +97,14 @@ class SensorChain:
     @property
     def delay_s(self) -> float:
         """How far the sensor stream runs behind the model (s)."""
-        return self._daq[0].delay_samples / self.fs_internal if self._daq else 0.0
+        return self.lookahead_samples / self.fs_internal
+
+    @property
+    def lookahead_samples(self) -> int:
+        """Internal samples the anti-alias window reaches past a sensor sample: the model
+        rows after a run's last output sample that its last sensor samples need (58, 1.1
+        ms, at the defaults)."""
+        return self._daq[0].delay_samples if self._daq else 0
 
     def sensed(self, i: int, states: np.ndarray, values: np.ndarray
                ) -> tuple[np.ndarray, int]:

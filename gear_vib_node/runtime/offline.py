@@ -130,6 +130,9 @@ def run_offline(params: Params, duration: float, outlets: Sequence[Outlet],
             if opened_hook is not None:
                 opened_hook(outlet)
         done = _stream(sim, n_total, params.samples_per_chunk, outlets, stats, progress)
+        solver = sim.solver_stats()  # of the output, not of the look-ahead
+        if done:
+            _look_ahead(sim, outlets)
         ok = True
     finally:
         for outlet in opened:
@@ -138,7 +141,28 @@ def run_offline(params: Params, duration: float, outlets: Sequence[Outlet],
             else:
                 outlet.abort()
     wall = time.perf_counter() - t0
-    return RunSummary(done, done / sim.fs, setup, wall, sim.solver_stats(), stats, steady)
+    return RunSummary(done, done / sim.fs, setup, wall, solver, stats, steady)
+
+
+def _look_ahead(sim: Simulation, outlets: Sequence[Outlet]) -> None:
+    """The model rows past the run's end that the outlets' sensor streams need (their
+    ``lookahead_samples``: 1.1 ms at the defaults), simulated and handed to them, so that
+    the last model sample has its sensor sample (sensor rows = duration x sensor rate)
+    instead of a stream that stops 1.1 ms short. The rows are those a longer run would
+    have (the model is the same however a run is cut), and no outlet writes them. A
+    solver failure in them leaves the stream short, as it was, not the run failed."""
+    from gear_vib_node.numerics.dopri5 import SolverError
+
+    n = max((getattr(o, "lookahead_samples", 0) for o in outlets), default=0)
+    if not n:
+        return
+    try:
+        rows = sim.run_samples(n)
+    except SolverError:
+        return
+    for outlet in outlets:
+        if getattr(outlet, "lookahead_samples", 0):
+            outlet.write_lookahead(rows)
 
 
 def _stream(sim: Simulation, n_total: int, per_chunk: int, outlets: Sequence[Outlet],

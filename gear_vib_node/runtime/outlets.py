@@ -5,6 +5,12 @@ complete: finish the file) and ``abort()`` (the run failed: leave nothing half-m
 ``meta`` is the run's self-description (runmeta.RunMeta), which every outlet stores with
 the data, so a file always says how it was made.
 
+An outlet that carries the sensor stream also has ``lookahead_samples`` (model rows its
+anti-alias filter needs past the run's last sample, measurement/chain.py) and
+``write_lookahead(chunk)``: after the last chunk, run_offline simulates that many more
+rows and hands them over, for the sensor samples they complete; nothing else of them is
+written, so the model's channels end where the run does and the sensor's with them.
+
 Folders: a missing folder of an output path is created.
 """
 
@@ -53,8 +59,8 @@ class NpzOutlet:
     ``sample_rate_hz``, ``start_time_ns``, ``scenario`` (its YAML, empty without), the
     tachometers' ``tacho_pinion`` and ``tacho_gear`` (V, per sample) and their pulses
     ``pulse_t``, ``pulse_shaft``, ``pulse_index`` (tacho.py), the sensor topic's columns
-    as ``sensor_t`` and ``sensor_<column>`` (measurement/chain.py; at the sensor rate,
-    ending the chain's delay before the model's channels; none without sensors), and the
+    as ``sensor_t`` and ``sensor_<column>`` (measurement/chain.py; at the sensor rate, up
+    to the last model sample, given the look-ahead; none without sensors), and the
     ground truth: ``condition_<name>`` for every channel of the condition topic, a row at
     each chunk's start and at each change (``condition_t`` when).
 
@@ -115,11 +121,27 @@ class NpzOutlet:
         self._rows += len(chunk)
         self._condition.append(chunk.condition_rows())  # a row or a few per chunk
         if self._sensors is not None:
-            out = self._sensors.process(chunk.first_index, chunk.states, chunk.values)
-            for name, fh in zip(self._sensor_names(), self._sensor_files, strict=True):
-                column = out.table[:, self._sensors.names.index(name)]
-                fh.write(np.ascontiguousarray(column, dtype="<f8").tobytes())
-            self._sensor_rows += out.table.shape[0]
+            self._write_sensor(chunk.first_index, chunk.states, chunk.values)
+
+    @property
+    def lookahead_samples(self) -> int:
+        """Model rows past the run's end its sensor samples need (0 without sensors)."""
+        return self._sensors.lookahead_samples if self._sensors is not None else 0
+
+    def write_lookahead(self, chunk: Chunk) -> None:
+        """The sensor samples that the rows after the run's last (``chunk``, at least
+        ``lookahead_samples`` of them) complete; the rows themselves are not written."""
+        n = self.lookahead_samples
+        if n:
+            self._write_sensor(chunk.first_index, chunk.states[:n], chunk.values[:n])
+
+    def _write_sensor(self, first_index: int, states: np.ndarray, values: np.ndarray
+                      ) -> None:
+        out = self._sensors.process(first_index, states, values)
+        for name, fh in zip(self._sensor_names(), self._sensor_files, strict=True):
+            column = out.table[:, self._sensors.names.index(name)]
+            fh.write(np.ascontiguousarray(column, dtype="<f8").tobytes())
+        self._sensor_rows += out.table.shape[0]
 
     def close(self) -> None:
         """Build the archive and move it into place."""
@@ -205,9 +227,26 @@ class McapOutlet:
 
     def write(self, chunk: Chunk) -> None:
         """The chunk's messages, serialised once."""
+        self._record(self._messages.chunk(chunk))
+
+    @property
+    def lookahead_samples(self) -> int:
+        """Model rows past the run's end its sensor samples need (0 without sensors)."""
+        sensors = self._messages.sensors if self._messages is not None else None
+        return sensors.lookahead_samples if sensors is not None else 0
+
+    def write_lookahead(self, chunk: Chunk) -> None:
+        """The sensor's messages of the samples that the rows after the run's last
+        (``chunk``) complete; the rows' own topics are not recorded."""
+        n = self.lookahead_samples
+        if n:
+            self._record(self._messages.lookahead(chunk.first_index, chunk.states[:n],
+                                                  chunk.values[:n]))
+
+    def _record(self, messages: list[Serialized]) -> None:
         from gear_vib_node.recording.session import wanted
 
-        msgs = [absolute(m, self.namespace) for m in self._messages.chunk(chunk)]
+        msgs = [absolute(m, self.namespace) for m in messages]
         keep = self.params["record.topics"]
         self._recorder.write_batch([m for m in msgs if wanted(m.topic, keep)])
 

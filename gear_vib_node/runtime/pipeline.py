@@ -138,6 +138,24 @@ class StreamMessages:
             out.append(Serialized("/clock", CLOCK_TYPE, encode_clock(end), end))
         return out
 
+    def lookahead(self, first_index: int, states: np.ndarray, values: np.ndarray,
+                  wanted: Wanted = None) -> list[Serialized]:
+        """The sensor's messages (and its waveforms and sound) of the samples completed by
+        the model rows after a run's last chunk (``first_index`` the first of them, with
+        its ``states`` and ``values``): the end of the sensor stream, nothing else."""
+        want = wanted or _every
+        if self.sensors is None:
+            return []
+        rows = self.sensors.process(first_index, states, values).table
+        if not rows.size:
+            return []
+        out = []
+        if want("sensor"):
+            out.append(Serialized("sensor", MULTIARRAY_TYPE,
+                                  array_bytes(self._sensor_spec, rows),
+                                  time_ns(float(rows[0, 0]), self.start_ns)))
+        return out + self.view.sensor_messages(rows, want)
+
 
 def _every(topic: str) -> bool:  # noqa: ARG001 - the Wanted of a caller that takes all
     return True

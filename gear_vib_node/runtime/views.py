@@ -112,14 +112,29 @@ class ViewMessages:
             msg = self._waveform(w, chunk, t0_ns, sensor_rows, spectrum)
             if msg is not None:
                 out.append(msg)
-        if self.audio and sensor_rows is not None and sensor_rows.size:
-            col = 1 + self.sensor_columns.index(self.audio)
-            pcm, clipped = pcm_s16(sensor_rows[:, col], self.full_scale)
-            self.audio_clipped += clipped
-            ns = time_ns(float(sensor_rows[0, 0]), self.start_ns)
-            out.append(Serialized("audio", RAW_AUDIO_TYPE,
-                                  encode_raw_audio(ns, pcm, self.sensor_rate), ns))
-        return out
+        return out + self._audio(sensor_rows)
+
+    def sensor_messages(self, sensor_rows: np.ndarray, wanted: Callable[[str], bool]
+                        ) -> list[Serialized]:
+        """The additions of sensor rows alone (the sensor's waveforms, the audio): those a
+        run's look-ahead completes after its last chunk."""
+        out = []
+        for w in self.waveforms:
+            if w.source == "sensor" and wanted(w.topic):
+                msg = self._waveform(w, None, 0, sensor_rows, None)
+                if msg is not None:
+                    out.append(msg)
+        return out + self._audio(sensor_rows)
+
+    def _audio(self, sensor_rows: np.ndarray | None) -> list[Serialized]:
+        if not (self.audio and sensor_rows is not None and sensor_rows.size):
+            return []
+        col = 1 + self.sensor_columns.index(self.audio)
+        pcm, clipped = pcm_s16(sensor_rows[:, col], self.full_scale)
+        self.audio_clipped += clipped
+        ns = time_ns(float(sensor_rows[0, 0]), self.start_ns)
+        return [Serialized("audio", RAW_AUDIO_TYPE, encode_raw_audio(ns, pcm,
+                                                                     self.sensor_rate), ns)]
 
     def _summary(self, values: np.ndarray, sensor_rows: np.ndarray | None, t0_ns: int
                  ) -> Serialized:
@@ -136,7 +151,8 @@ class ViewMessages:
         data = encode_multiarray((Dim(rows_label, n, n * c), Dim(cols_label, c, c)), rows)
         return Serialized("summary", MULTIARRAY_TYPE, data, t0_ns)
 
-    def _waveform(self, w: Waveform, chunk: Chunk, t0_ns: int, sensor_rows: np.ndarray | None,
+    def _waveform(self, w: Waveform, chunk: Chunk | None, t0_ns: int,
+                  sensor_rows: np.ndarray | None,
                   spectrum: tuple[np.ndarray, int] | None) -> Serialized | None:
         topics = load_topics()
         if w.source == "sensor":
