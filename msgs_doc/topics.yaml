@@ -96,7 +96,9 @@ topics:
       runs about 1.1 ms behind the model. An offline run (gear-vib simulate, a dataset)
       is simulated 1.1 ms past its end, so its last message brings the sensor up to the
       last model sample (duration x the sensor rate rows); the node's stream has no end.
-      No topic when sensor.locations is empty.
+      The rate is in each MCAP file's gear_vib_node metadata and the npz, as
+      sensor_rate_hz (sample_rate_hz is the model's). No topic when sensor.locations is
+      empty.
   condition:
     type: std_msgs/msg/Float64MultiArray
     qos: {reliability: reliable, depth: 10}

@@ -175,7 +175,7 @@ def _simulate(tmp_path, name: str, *sets: str) -> dict[str, np.ndarray]:
         cmd += ["--set", s]
     subprocess.run(cmd, check=True, capture_output=True)
     with np.load(out) as data:
-        return {k: data[k] for k in data.files if k.startswith("sensor_")}
+        return {k: data[k] for k in data.files if k.startswith("sensor_") and data[k].ndim}
 
 
 def test_sensor_output_is_the_same_however_the_run_is_cut(tmp_path):

@@ -3,6 +3,7 @@ truncation, recovery, bad input, and the sample recordings."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import warnings
@@ -11,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gear_vib_node.batch.features import read_signals
+from gear_vib_node.contract.channels import npz_channel
 from gear_vib_node.contract.wire import decode_multiarray
 from gear_vib_node.recording.reader import RecordingError, load
 from gear_vib_node.recording.tools import info, recover
@@ -145,6 +148,34 @@ def test_mcap_and_npz_give_identical_arrays(tmp_path):
     for name, arr in rec.condition.items():
         assert np.array_equal(arr, npz[f"condition_{name}"]), name
     assert rec.condition["speed_rpm"].tolist() == [1300.0] * 4
+
+
+def test_the_files_say_their_rates_and_units(offline, tmp_path):
+    """The npz's units_json gives every numeric array its unit, the channel vocabulary's;
+    the npz and the MCAP metadata give the sensor's rate beside the model's (which is not
+    the sensor's), and the sensor has duration x that rate rows. No sensor, no rate."""
+    simulate(tmp_path / "x.npz", duration=0.1)
+    simulate(tmp_path / "none.npz", "sensor.locations=", duration=0.05)
+    with np.load(tmp_path / "x.npz") as z:
+        units = json.loads(str(z["units_json"]))
+        numeric = {k for k in z.files if z[k].dtype.kind in "fi"}
+        assert set(units) == numeric
+        assert all(units[k] == npz_channel(k).unit for k in numeric if npz_channel(k))
+        assert (units["dte_loa"], units["sensor_pinion_bearing_y"], units["pulse_t"],
+                units["condition_speed_rpm"], units["sensor_rate_hz"]) == (
+                    "m", "m/s^2", "s", "rpm", "Hz")
+        assert float(z["sample_rate_hz"]) == FS and float(z["sensor_rate_hz"]) == FS / 2
+        assert z["sensor_t"].size == 0.1 * FS / 2
+    # the indicators take the sensor's columns, not its 0-d rate
+    sensors = {k: v[2] for k, v in read_signals(tmp_path / "x.npz", "pinion").signals.items()
+               if k.startswith("sensor_")}
+    assert sensors == {"sensor_pinion_bearing_y": "m/s^2", "sensor_gear_bearing_y": "m/s^2"}
+    meta = load(offline).meta
+    assert (meta["sample_rate_hz"], meta["sensor_rate_hz"]) == ("51200.0", "25600.0")
+    assert load(offline).topics["/sensor"]["t"].size == 0.3 * FS / 2
+    with np.load(tmp_path / "none.npz") as z:
+        assert "sensor_rate_hz" not in z.files and "sensor_t" not in z.files
+        assert "sensor_rate_hz" not in json.loads(str(z["units_json"]))
 
 
 @pytest.mark.parametrize("compression", ["lz4", "none"])

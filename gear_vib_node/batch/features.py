@@ -81,7 +81,7 @@ def _from_mcap(path: Path, shaft: str) -> Signals:
 
 
 def _from_npz(path: Path, shaft: str) -> Signals:
-    from gear_vib_node.contract.channels import CHANNELS
+    from gear_vib_node.contract.channels import CHANNELS, SENSOR
 
     arrays = read_npz(path)
     try:
@@ -89,7 +89,9 @@ def _from_npz(path: Path, shaft: str) -> Signals:
     except ParamError as exc:
         raise NpzError(f"{path}: its params_json is refused: {exc}") from exc
     require(arrays, ["t"], path)
-    sensors = [n for n in arrays if n.startswith("sensor_") and n != "sensor_t"]
+    # by the sensor vocabulary, not the prefix alone: sensor_rate_hz is a scalar
+    sensors = [n for n in arrays if n.startswith("sensor_") and n != "sensor_t"
+               and n.removeprefix("sensor_") in SENSOR]
     model = [n for n in arrays if n in CHANNELS and n != "t"]
     same_length(arrays, ["t", *model], path)
     if sensors:
@@ -97,7 +99,7 @@ def _from_npz(path: Path, shaft: str) -> Signals:
         same_length(arrays, ["sensor_t", *sensors], path)
     signals = {}
     for name in sensors:
-        unit = "V" if name.endswith("_v") else "m/s^2"
+        unit = SENSOR[name.removeprefix("sensor_")].unit
         signals[name] = (arrays["sensor_t"], arrays[name], unit)
     for name in model:
         signals[name] = (arrays["t"], arrays[name], CHANNELS[name].unit)

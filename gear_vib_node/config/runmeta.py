@@ -1,5 +1,6 @@
 """What a recording or output file says about itself: the resolved parameters, the
-version, the model variant, the sample rate and the time epoch."""
+version, the model variant, the sample rates (the model's, the sensor's) and the time
+epoch."""
 
 from __future__ import annotations
 
@@ -14,11 +15,19 @@ EPOCH_TEXT = ("log_time and stamps: ns since the Unix epoch = start_time_ns + th
               "start of the run")
 
 
+def sensor_rate_hz(params: Params) -> float | None:
+    """The sensor topic's rate (Hz): output.sample_rate_hz / sensor.decimation (25.6 kHz
+    at the defaults); None without sensors (sensor.locations empty)."""
+    if not params["sensor.locations"]:
+        return None
+    return float(params["output.sample_rate_hz"]) / int(params["sensor.decimation"])
+
+
 @dataclass(frozen=True)
 class RunMeta:
     """Resolved parameters (JSON), package version, model variant, output sample rate (Hz),
-    ``start_ns``: the Unix time (ns) of the run's t = 0, the recording epoch, and the
-    scenario's text."""
+    ``start_ns``: the Unix time (ns) of the run's t = 0, the recording epoch, the
+    scenario's text, and the sensor's rate (Hz; None without sensors)."""
 
     params_json: str
     version: str
@@ -26,13 +35,15 @@ class RunMeta:
     sample_rate_hz: float
     start_ns: int = 0
     scenario: str = ""  # the scenario's YAML as read (scenario.file), or empty
+    sensor_rate_hz: float | None = None
 
     @classmethod
     def of(cls, params: Params, start_ns: int = 0, scenario: str = "") -> RunMeta:
         """The metadata of a run with these parameters and scenario text, started at
         ``start_ns``."""
         return cls(params.to_json(), __version__, str(params["model.kind"]),
-                   float(params["output.sample_rate_hz"]), int(start_ns), scenario)
+                   float(params["output.sample_rate_hz"]), int(start_ns), scenario,
+                   sensor_rate_hz(params))
 
     @property
     def start_iso(self) -> str:
@@ -40,11 +51,15 @@ class RunMeta:
         return iso_utc(self.start_ns)
 
     def record(self) -> dict[str, str]:
-        """The MCAP metadata record (string to string)."""
-        return {"params_json": self.params_json, "version": self.version,
-                "model_kind": self.model_kind, "sample_rate_hz": repr(self.sample_rate_hz),
-                "start_time_ns": str(self.start_ns), "start_time": self.start_iso,
-                "epoch": EPOCH_TEXT, "scenario": self.scenario}
+        """The MCAP metadata record (string to string); ``sensor_rate_hz`` with sensors
+        only (the model's rate, ``sample_rate_hz``, is not the sensor topic's)."""
+        out = {"params_json": self.params_json, "version": self.version,
+               "model_kind": self.model_kind, "sample_rate_hz": repr(self.sample_rate_hz),
+               "start_time_ns": str(self.start_ns), "start_time": self.start_iso,
+               "epoch": EPOCH_TEXT, "scenario": self.scenario}
+        if self.sensor_rate_hz is not None:
+            out["sensor_rate_hz"] = repr(self.sensor_rate_hz)
+        return out
 
 
 def iso_utc(ns: int) -> str:

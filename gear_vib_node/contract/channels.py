@@ -113,6 +113,28 @@ def sensor_columns(locations: list[str] | tuple[str, ...], output: str) -> list[
     return out
 
 
+# the npz (runtime/outlets.NpzOutlet): its pulse columns' names -> the pulse table's
+NPZ_PULSES = {"pulse_t": "t", "pulse_shaft": "shaft", "pulse_index": "pulse"}
+NPZ_PREFIXES = {"sensor_": SENSOR, "condition_": CONDITION}  # npz name = prefix + channel
+
+
+def npz_channel(name: str) -> Channel | None:
+    """The channel of an npz array by its name there: a model channel or tacho level
+    (``acc_y1``, ``tacho_pinion``), a sensor column (``sensor_t``,
+    ``sensor_pinion_bearing_y``), a pulse column (``pulse_t``) or a condition channel
+    (``condition_speed_rpm``); None for any other name (the metadata)."""
+    if name in CHANNELS:
+        return CHANNELS[name]
+    if name in TACHO:
+        return TACHO[name]
+    if name in NPZ_PULSES:
+        return PULSES[NPZ_PULSES[name]]
+    for prefix, vocab in NPZ_PREFIXES.items():
+        if name.startswith(prefix) and name.removeprefix(prefix) in vocab:
+            return vocab[name.removeprefix(prefix)]
+    return None
+
+
 def vocabulary(kind: str) -> dict[str, Channel]:
     """The channels a topic of this msgs_doc kind may carry."""
     return {"condition": CONDITION, "tacho": TACHO, "pulses": PULSES, "sensor": SENSOR,

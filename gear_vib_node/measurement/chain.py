@@ -51,7 +51,7 @@ class SensorChain:
     def __init__(self, params: Params):
         self.fs_internal = float(params["output.sample_rate_hz"])
         self.step = int(params["sensor.decimation"])
-        self.rate_hz = self.fs_internal / self.step
+        self.rate_hz = self.fs_internal / self.step  # as runmeta.sensor_rate_hz says
         edge = PASSBAND * self.rate_hz
         self.housing = Housing.of(params, self.fs_internal, edge)
         places = params["sensor.locations"]

@@ -110,10 +110,12 @@ class Info:
         for name, t in sorted(self.topics.items()):
             lines.append(f"  {name:28s} {t.type:38s} {t.count:8d} msgs")
         if self.meta:
+            sensor = self.meta.get("sensor_rate_hz")  # files before it: not said
             lines.append(f"recorded by: gear_vib_node {self.meta.get('version', '?')}, "
                          f"model {self.meta.get('model_kind', '?')}, "
-                         f"{float(self.meta.get('sample_rate_hz', 'nan')):g} Hz, started "
-                         f"{self.meta.get('start_time', iso_utc(start_ns))}")
+                         f"{float(self.meta.get('sample_rate_hz', 'nan')):g} Hz"
+                         + (f" (sensor {float(sensor):g} Hz)" if sensor else "")
+                         + f", started {self.meta.get('start_time', iso_utc(start_ns))}")
             if "params_json" in self.meta:
                 p = Params.from_json(self.meta["params_json"])
                 keys = ("operating.speed_rpm", "operating.pinion_torque", "surface.ra_um",

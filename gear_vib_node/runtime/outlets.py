@@ -16,6 +16,7 @@ Folders: a missing folder of an output path is created.
 
 from __future__ import annotations
 
+import json
 import shutil
 import tempfile
 import zipfile
@@ -28,7 +29,7 @@ import numpy as np
 
 from gear_vib_node.config.params import Params
 from gear_vib_node.config.runmeta import RunMeta
-from gear_vib_node.contract.channels import CHANNELS, CONDITION
+from gear_vib_node.contract.channels import CHANNELS, CONDITION, NPZ_PULSES, npz_channel
 from gear_vib_node.contract.topics import published_topics
 from gear_vib_node.contract.wire import Serialized
 from gear_vib_node.errors import UserError
@@ -56,13 +57,16 @@ class Outlet(Protocol):
 class NpzOutlet:
     """Streams chunks into one npz: one float64 array per channel (``t`` included),
     ``params_json`` (the resolved parameters), ``version``, ``model_kind``,
-    ``sample_rate_hz``, ``start_time_ns``, ``scenario`` (its YAML, empty without), the
+    ``sample_rate_hz`` (the model's channels'), ``sensor_rate_hz`` (the sensor's; with
+    sensors only), ``start_time_ns``, ``scenario`` (its YAML, empty without), the
     tachometers' ``tacho_pinion`` and ``tacho_gear`` (V, per sample) and their pulses
     ``pulse_t``, ``pulse_shaft``, ``pulse_index`` (tacho.py), the sensor topic's columns
     as ``sensor_t`` and ``sensor_<column>`` (measurement/chain.py; at the sensor rate, up
     to the last model sample, given the look-ahead; none without sensors), and the
     ground truth: ``condition_<name>`` for every channel of the condition topic, a row at
-    each chunk's start and at each change (``condition_t`` when).
+    each chunk's start and at each change (``condition_t`` when). ``units_json``: JSON of
+    every numeric array's name -> its unit (the channel vocabulary's,
+    contract/channels.npz_channel; the rates Hz, the start ns).
 
     ``keep``: the names of the per-sample arrays to write (channels, tacho levels,
     ``sensor_<column>``); None keeps them all. The metadata, the pulses and the condition
@@ -157,13 +161,14 @@ class NpzOutlet:
                 for name in self._sensor_names():
                     self._add_channel(zf, f"sensor_{name}", self._sensor_rows)
                 pulses = np.fromfile(self._dir / "pulses.raw", dtype="<f8").reshape(-1, 3)
-                for i, name in enumerate(("pulse_t", "pulse_shaft", "pulse_index")):
+                for i, name in enumerate(NPZ_PULSES):
                     _add_array(zf, name, np.ascontiguousarray(pulses[:, i]))
                 for key, value in self._scalars().items():
                     _add_array(zf, key, np.array(value))
                 cond = np.vstack(self._condition).reshape(-1, len(CONDITION))
                 for i, name in enumerate(CONDITION):
                     _add_array(zf, f"condition_{name}", np.ascontiguousarray(cond[:, i]))
+                _add_array(zf, "units_json", np.array(json.dumps(self._units(zf))))
             tmp.replace(self.path)
         finally:
             tmp.unlink(missing_ok=True)
@@ -171,9 +176,24 @@ class NpzOutlet:
 
     def _scalars(self) -> dict:
         m = self._meta
-        return {"params_json": m.params_json, "version": m.version,
-                "model_kind": m.model_kind, "sample_rate_hz": m.sample_rate_hz,
-                "start_time_ns": m.start_ns, "scenario": m.scenario}
+        out = {"params_json": m.params_json, "version": m.version,
+               "model_kind": m.model_kind, "sample_rate_hz": m.sample_rate_hz,
+               "start_time_ns": m.start_ns, "scenario": m.scenario}
+        if m.sensor_rate_hz is not None:
+            out["sensor_rate_hz"] = m.sensor_rate_hz
+        return out
+
+    @staticmethod
+    def _units(zf: zipfile.ZipFile) -> dict[str, str]:
+        """Every numeric array written so far -> its unit, in the archive's order."""
+        own = {"sample_rate_hz": "Hz", "sensor_rate_hz": "Hz", "start_time_ns": "ns"}
+        out = {}
+        for entry in zf.namelist():
+            name = entry.removesuffix(".npy")
+            channel = npz_channel(name)
+            if channel is not None or name in own:
+                out[name] = channel.unit if channel is not None else own[name]
+        return out
 
     def _add_channel(self, zf: zipfile.ZipFile, name: str, rows: int | None = None) -> None:
         header = {"descr": "<f8", "fortran_order": False,
