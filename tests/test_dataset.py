@@ -59,12 +59,56 @@ def test_the_manifest_lists_every_member_and_each_file_carries_its_labels(two_wo
         rec = load(out / r["file"], strict=True)
         assert set(rec.topics) == {"/sensor", "/rotation"}  # the spec's topics only
         assert rec.condition["crack_depth_mm"][0] == float(r["crack_depth_mm"])
-        assert rec.condition["speed_rpm"][0] == pytest.approx(float(r["speed_rpm"]), rel=1e-12)
+        # the same number: 1500.0 in both, not 1500.0000000000002 in the file
+        assert rec.condition["speed_rpm"][0] == float(r["speed_rpm"])
+        assert repr(rec.condition_log[0]["speed_rpm"]) == r["speed_rpm"]
         assert rec.params["sensor.seed"] == int(r["sensor.seed"])
         assert rec.params["operating.torque_noise_seed"] == int(r["seed"])
-        # decimation 2, less the chain's delay (a millisecond) at the end
-        assert 0 <= int(r["samples"]) // 2 - rec.topics["/sensor"]["t"].size < 64
+        # each channel group's rate and rows, as the file has them
+        assert (r["model_rate_hz"], r["sensor_rate_hz"]) == ("51200.0", "25600.0")
+        assert rec.meta["sensor_rate_hz"] == r["sensor_rate_hz"]
+        assert int(r["model_samples"]) == int(r["samples"]) == 0.2 * 51200
+        assert int(r["sensor_samples"]) == rec.topics["/sensor"]["t"].size == 0.2 * 25600
+        assert rec.topics["/rotation"]["t"].size == int(r["model_samples"])
+        # the base's keys and where the crack sits, by dotted name
+        assert (r["mesh.stiffness_model"], r["model.fractal"]) == ("potential_energy", "False")
+        assert (r["fault.crack_gear"], r["fault.crack_tooth"]) == ("pinion", "0")
         assert len(rec.pulses["t"]) >= 4
+
+
+def test_manifest_json_gives_every_column_its_unit_and_the_spec(two_workers):
+    import json
+
+    spec, out = two_workers
+    record = json.loads((out / "manifest.json").read_text())
+    columns = record["columns"]
+    assert list(columns) == list(read_manifest(out / "manifest.csv")[0])  # the CSV's order
+    assert all(set(c) == {"unit", "description"} and c["description"]
+               for c in columns.values())
+    units = {k: c["unit"] for k, c in columns.items()}
+    assert (units["speed_rpm"], units["crack_depth_mm"], units["model.fractal"],
+            units["sensor_rate_hz"], units["sensor_samples"], units["duration_s"],
+            units["bytes"], units["fault"], units["mesh.stiffness_model"],
+            units["fault.crack_tooth"]) == ("rpm", "mm", "", "Hz", "1", "s", "B", "",
+                                            "", "1")
+    assert record["spec"] == spec.raw and record["spec_hash"] == spec.digest
+
+
+def test_the_manifest_names_where_each_fault_kind_sits(tmp_path):
+    """The fixed keys of every fault kind the dataset may hold (a factor's, the base's)
+    are label columns, and the base's keys; no other kind's."""
+    from gear_vib_node.batch.dataset import label_columns
+
+    spec = _spec(tmp_path, {
+        "base": {"parameters": {"supports.bearing_model": "ball",
+                                "fault.bearing_location": "outer"}},
+        "factors": {"fault.bearing_defect_mm": [0.0, 0.5]}, "duration_s": 0.1})
+    columns = label_columns(spec)
+    assert {"supports.bearing_model", "fault.bearing_location", "fault.bearing_shaft",
+            "bearing_defect_mm"} <= set(columns)
+    assert not {"fault.bearing_defect_mm", "fault.crack_tooth"} & set(columns)
+    assert len(columns) == len(set(columns))
+    assert [m.labels["fault.bearing_shaft"] for m in members_of(spec)] == ["pinion"] * 2
 
 
 def test_a_rerun_computes_nothing_and_a_changed_spec_is_refused(two_workers, tmp_path):

@@ -11,9 +11,11 @@ sensor noise, the random load, the pitting layout) to its seed.
 
 Files in the dataset folder ``DIR``:
 - ``m00000.mcap`` (or ``.npz``), one per member;
-- ``manifest.csv``: one row per member (columns: ``MANIFEST_COLUMNS``, then the labels:
-  the condition channels, the factors and seeds), written as members finish and sorted
-  by member at the end;
+- ``manifest.csv``: one row per member (columns: batch/manifest.py: ``MANIFEST_COLUMNS``,
+  the labels: the condition channels, the factors, the base's keys, the faults' places
+  and the seeds, then ``TRAILING_COLUMNS``), written as members finish and sorted by
+  member at the end;
+- ``manifest.json``: each column's unit and description, and the spec;
 - ``dataset.json``: the spec as read, the contents of the files it names, its hash and
   the package version. A rerun with the same spec computes only what is missing (or
   failed); a changed spec is refused, so a folder never mixes specs.
@@ -37,35 +39,20 @@ from pathlib import Path
 from typing import Any
 
 from gear_vib_node.batch.dataset_spec import SEED_KEYS, DatasetSpec, package_version, spec_error
+from gear_vib_node.batch.manifest import (
+    MANIFEST_COLUMNS,
+    TRAILING_COLUMNS,
+    label_columns,
+    write_manifest_record,
+)
 from gear_vib_node.config.params import Params
 from gear_vib_node.contract.channels import CONDITION_KEYS
 from gear_vib_node.errors import ParamError, UserError, shorten
 from gear_vib_node.host.interrupt import StopRequest
 from gear_vib_node.model import faults
 
-# column -> meaning; the manifest's first columns, before the labels
-MANIFEST_COLUMNS: dict[str, str] = {
-    "member": "the member's id (m00000 ...), its index in the spec's order",
-    "file": "its file, relative to the dataset folder",
-    "status": "done, or failed (see message)",
-    "fault": f"the fault kinds present ({', '.join(k.name for k in faults.KINDS)}; "
-             "joined by +), or healthy",
-}
-
-
-TRAILING_COLUMNS: dict[str, str] = {
-    "replicate": "the replicate's index",
-    "seed": "the replicate's seed (set on every seed key)",
-    "duration_s": "seconds of output recorded",
-    "transient_s": "seconds simulated and discarded before",
-    "samples": "output samples written",
-    "wall_s": "wall time of the member (s)",
-    "bytes": "size of the member's file (bytes)",
-    "sha256": "SHA-256 of the member's file: a rerun redoes a member whose file differs",
-    "spec_hash": "hash of the spec (dataset.json)",
-    "version": "gear_vib_node version",
-    "message": "why a member failed (empty when done)",
-}
+__all__ = ["MANIFEST_COLUMNS", "TRAILING_COLUMNS", "DatasetFolder", "Member", "label_columns",
+           "make_member", "members_of", "plan", "read_manifest", "run_dataset"]
 
 
 # ---- members ---------------------------------------------------------------------------
@@ -88,6 +75,7 @@ def members_of(spec: DatasetSpec) -> list[Member]:
     import itertools
 
     base = spec.base_params()
+    keys = [c for c in label_columns(spec) if c not in CONDITION_KEYS]  # dotted
     width = max(5, len(str(spec.member_count - 1)))
     grids = [f.values for f in spec.factors]
     out = []
@@ -109,7 +97,7 @@ def members_of(spec: DatasetSpec) -> list[Member]:
             raise spec_error(f"member {mid} ({shown})", str(exc)) from exc
         if spec.channels:
             _check_channels(spec.channels, params, mid)
-        labels = _labels(params, spec, values)
+        labels = _labels(params, keys)
         out.append(Member(index, mid, f"{mid}.{spec.format}", params.to_json(),
                           index % len(spec.seeds), seed, labels))
     return out
@@ -136,21 +124,11 @@ def _check_channels(channels: Sequence[str], params: Params, mid: str) -> None:
                               f"allowed {', '.join(allowed)}")
 
 
-def label_columns(spec: DatasetSpec) -> list[str]:
-    """The manifest's label columns: the condition channels, then each factor key the
-    condition does not carry, then each seed key."""
-    carried = set(CONDITION_KEYS.values())
-    extra = [f.key for f in spec.factors if f.key not in carried]
-    return [*CONDITION_KEYS, *extra, *spec.seed_keys]
-
-
-def _labels(params: Params, spec: DatasetSpec, values: Sequence[Any]) -> dict[str, Any]:
+def _labels(params: Params, keys: Sequence[str]) -> dict[str, Any]:
+    """The fault label, the condition channels at the start, and the dotted ``keys``."""
     labels: dict[str, Any] = {"fault": fault_label(params)}
     labels.update({name: params[key] for name, key in CONDITION_KEYS.items()})
-    for f in spec.factors:
-        if f.key not in CONDITION_KEYS.values():
-            labels[f.key] = params[f.key]
-    labels.update({k: params[k] for k in spec.seed_keys})
+    labels.update({k: params[k] for k in keys})
     return labels
 
 
@@ -162,12 +140,14 @@ def fault_label(params: Params) -> str:
 # ---- one member (runs in a Dask worker) ------------------------------------------------
 def make_member(params_json: str, duration_s: float, transient_s: float, start_ns: int,
                 path: str, channels: Sequence[str]) -> dict[str, Any]:
-    """Simulate one member into ``path``; returns its status, samples and wall time.
+    """Simulate one member into ``path``; returns its status, each channel group's rate
+    (Hz) and rows, and its wall time (s).
 
     Pure but for the file it writes: the result depends on the arguments only. A failure
     the member itself causes (the solver, the disk) is a status, not an exception, so
     one member does not stop the dataset.
     """
+    from gear_vib_node.config.runmeta import sensor_rate_hz
     from gear_vib_node.errors import RecorderError
     from gear_vib_node.numerics.dopri5 import SolverError
     from gear_vib_node.runtime.offline import run_offline
@@ -179,14 +159,19 @@ def make_member(params_json: str, duration_s: float, transient_s: float, start_n
     outlet = (NpzOutlet(target, _npz_keep(channels)) if target.suffix == ".npz"
               else McapOutlet(target, params))
     t0 = time.perf_counter()
+    sensor_rate = sensor_rate_hz(params)
+    rates = {"model_rate_hz": float(params["output.sample_rate_hz"]),
+             "sensor_rate_hz": "" if sensor_rate is None else sensor_rate}
     try:
         summary = run_offline(params, duration_s, [outlet], transient_s, None, start_ns)
     except (SolverError, RecorderError, UserError) as exc:
         remove_member_files(target)
-        return {"status": "failed", "message": str(exc), "samples": 0,
+        return {"status": "failed", "message": str(exc), "samples": 0, **rates,
+                "model_samples": 0, "sensor_samples": 0,
                 "wall_s": round(time.perf_counter() - t0, 3)}
     size, digest = file_digest(target)
-    return {"status": "done", "message": "", "samples": summary.samples,
+    return {"status": "done", "message": "", "samples": summary.samples, **rates,
+            "model_samples": summary.samples, "sensor_samples": outlet.sensor_rows,
             "wall_s": round(time.perf_counter() - t0, 3), "bytes": size, "sha256": digest}
 
 
@@ -245,14 +230,16 @@ class DatasetFolder:
         self.folder = folder
         self.spec = spec
         self.manifest = folder / "manifest.csv"
+        self.manifest_record = folder / "manifest.json"
         self.record = folder / "dataset.json"
         self.columns = [*MANIFEST_COLUMNS, *label_columns(spec), *TRAILING_COLUMNS]
 
     def open(self) -> set[str]:
         """Check the folder against the spec; return the ids of the members done.
 
-        A new folder gets ``dataset.json`` first. A folder of another spec is refused with
-        what differs; a folder that is not a dataset's, and not empty, is refused."""
+        A new folder gets ``dataset.json`` first, and ``manifest.json`` (which the spec
+        alone decides). A folder of another spec is refused with what differs; a folder
+        that is not a dataset's, and not empty, is refused."""
         if self.folder.exists() and not self.folder.is_dir():
             raise UserError(f"--out {self.folder}: is a file; allowed a folder")
         if not self.record.exists():
@@ -261,6 +248,7 @@ class DatasetFolder:
                                 "(no dataset.json); allowed a new or empty folder")
             self.folder.mkdir(parents=True, exist_ok=True)
             self._write_record()
+            write_manifest_record(self.manifest_record, self.spec, self.columns)
             return set()
         self._check_record()
         if not self.manifest.exists():
@@ -365,6 +353,8 @@ def run_dataset(spec: DatasetSpec, out: Path, workers: int | None = None,
     members = members_of(spec)
     folder = DatasetFolder(out, spec)
     done = folder.open()
+    if not folder.manifest_record.exists():  # a folder begun before manifest.json was
+        write_manifest_record(folder.manifest_record, spec, folder.columns)
     todo = [m for m in members if m.id not in done]
     tasks = [(m.params_json, spec.duration_s, spec.transient_s, spec.start_ns,
               str((out / m.file).resolve()), spec.channels, m.index) for m in todo]

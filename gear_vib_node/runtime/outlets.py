@@ -91,6 +91,7 @@ class NpzOutlet:
         self._sensors: SensorChain | None = None
         self._sensor_files: list[IO[bytes]] = []
         self._sensor_rows = 0
+        self.sensor_rows = 0  # the sensor's rows the last run made (kept after close)
 
     def open(self, meta: RunMeta) -> None:
         """Create the temporary channel files beside the target."""
@@ -99,6 +100,7 @@ class NpzOutlet:
         self._files = [open(self._dir / f"{name}.raw", "wb")  # noqa: SIM115 - closed in close
                        for name in (*self._kept(), "pulses")]
         self._meta = meta
+        self.sensor_rows = 0
         params = Params.from_json(meta.params_json)
         self._tacho = Tacho.of(params)
         self._sensors = SensorChain.of(params)
@@ -146,6 +148,7 @@ class NpzOutlet:
             column = out.table[:, self._sensors.names.index(name)]
             fh.write(np.ascontiguousarray(column, dtype="<f8").tobytes())
         self._sensor_rows += out.table.shape[0]
+        self.sensor_rows = self._sensor_rows
 
     def close(self) -> None:
         """Build the archive and move it into place."""
@@ -254,6 +257,11 @@ class McapOutlet:
         """Model rows past the run's end its sensor samples need (0 without sensors)."""
         sensors = self._messages.sensors if self._messages is not None else None
         return sensors.lookahead_samples if sensors is not None else 0
+
+    @property
+    def sensor_rows(self) -> int:
+        """The sensor's rows the run made so far (0 without sensors)."""
+        return self._messages.sensor_rows if self._messages is not None else 0
 
     def write_lookahead(self, chunk: Chunk) -> None:
         """The sensor's messages of the samples that the rows after the run's last

@@ -84,6 +84,7 @@ class StreamMessages:
         columns = self.sensors.names[1:] if self.sensors is not None else []
         rate = self.sensors.rate_hz if self.sensors is not None else self.fs
         self.view = ViewMessages(params, columns, start_ns, rate)
+        self.sensor_rows = 0  # the sensor's rows made so far
 
     def chunk(self, chunk: Chunk, wanted: Wanted = None) -> list[Serialized]:
         """Every sample stream of one chunk, its tachometer, the sensor samples it
@@ -112,6 +113,7 @@ class StreamMessages:
         rows = None
         if self.sensors is not None:
             rows = self.sensors.process(chunk.first_index, chunk.states, chunk.values).table
+            self.sensor_rows += rows.shape[0]
             # the first chunks of a run may not complete a sensor sample
             if rows.size and want("sensor"):
                 out.append(Serialized("sensor", MULTIARRAY_TYPE,
@@ -147,6 +149,7 @@ class StreamMessages:
         if self.sensors is None:
             return []
         rows = self.sensors.process(first_index, states, values).table
+        self.sensor_rows += rows.shape[0]
         if not rows.size:
             return []
         out = []
