@@ -64,7 +64,8 @@ bench: $(KSTAMP)
 	$(BIN)/python bench/bench_accuracy.py --atol 1e-9 2e-9
 	$(BIN)/python bench/bench_measurement.py
 	$(NETNS) 'ip link set lo up && $(BIN)/python bench/bench_node.py && \
-		$(BIN)/python bench/bench_recording.py && exec $(BIN)/python bench/bench_sweep.py'
+		$(BIN)/python bench/bench_recording.py && $(BIN)/python bench/bench_sweep.py && \
+		exec $(BIN)/python bench/bench_cluster_start.py'
 
 # an hour of the node at factor 1 while recording: memory, drift, overruns (not a test)
 soak: $(KSTAMP)

@@ -238,8 +238,50 @@ def test_the_dry_run_prints_the_members_and_the_totals_and_makes_nothing(tmp_pat
     assert "m00000" in text and "m00003" in text
     assert "4 members (4 to do), mcap; 0.25 s simulated each" in text
     assert "1 s in all" in text and "disk: about" in text
-    assert "min on 2 worker(s)" in text and "x real time" in text
+    assert "on a local cluster of 2 worker(s), 6 s of it the cluster's start-up" in text
+    assert "x real time" in text
     assert not out.exists()
+
+
+def test_by_default_a_small_dataset_runs_in_this_process(tmp_path, monkeypatch):
+    """Without --workers, members whose work is less than a local cluster's start-up
+    would save run in this process, and the run says so (two cores assumed: on one, this
+    process anyway); the dry run's estimate is the same, and a cluster's includes its
+    start-up."""
+    from gear_vib_node.batch import cluster, dataset_plan, workload
+
+    monkeypatch.setattr(cluster, "default_workers", lambda: 2)
+    monkeypatch.setattr(workload, "default_workers", lambda: 2)
+    spec = _spec(tmp_path, {"base": {"parameters": {"model.fractal": False}},
+                            "factors": {"operating.speed_rpm": [1500, 1800]},
+                            "duration_s": 0.05, "transient_s": 0.0, "format": "npz"})
+    said: list[str] = []
+    assert run_dataset(spec, tmp_path / "d", announce=said.append) == (2, 0)
+    assert said[0].startswith("in this process (about ")
+    assert "a local cluster would save less than its start-up, 6 s, costs" in said[0]
+    p = dataset_plan.plan(spec, tmp_path / "new")
+    assert (p.workers, p.where, p.start_s) == (0, "in this process", 0.0)
+    assert p.wall_s == pytest.approx(p.work.total_s)
+    on_two = dataset_plan.plan(spec, tmp_path / "new", workers=2)
+    assert on_two.wall_s == pytest.approx(6.0 + on_two.work.per_member_s)
+
+
+def test_a_cluster_is_chosen_where_it_ends_sooner_its_start_up_included(monkeypatch):
+    from gear_vib_node.batch import workload
+    from gear_vib_node.batch.cluster import CLUSTER_START_S, cluster_pays
+    from gear_vib_node.batch.workload import Work, choose
+
+    assert CLUSTER_START_S == 6.0
+    assert not cluster_pays(11.9, 4, 2) and cluster_pays(12.1, 4, 2)  # 6 + 6.05 < 12.1
+    assert not cluster_pays(100.0, 1, 2) and not cluster_pays(100.0, 8, 1)
+    assert not cluster_pays(12.1, 3, 2)  # the busiest worker does 2 of the 3
+    monkeypatch.setattr(workload, "default_workers", lambda: 2)
+    small, large = Work(4, 0.45, 0.05, 10.0), Work(400, 1.3, 0.05, 10.0)  # 0.4 s, 72 s
+    assert choose(small, None, None)[:2] == (0, "in this process")
+    assert choose(large, None, None)[:2] == (2, "on a local cluster of 2 workers")
+    assert choose(small, 2, None) == (2, "on a local cluster of 2 worker(s)", "")
+    assert choose(large, 0, None) == (0, "in this process", "")  # as asked
+    assert choose(Work(1, 100.0, 0.0, 1.0), None, None)[0] == 0  # one member
 
 
 def test_the_manifest_columns_are_documented():

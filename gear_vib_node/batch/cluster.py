@@ -2,10 +2,16 @@
 
 A task is a call of a pure function: its result depends on its arguments only, never on
 the worker that ran it or the order, so results do not depend on the number of workers.
+
+A local cluster costs its start-up before the first result (``CLUSTER_START_S``): the
+worker processes start, each imports the package and loads the compiled kernels that
+this process has loaded already, and they stop at the end. Work smaller than that ends
+sooner in this process (``cluster_pays``).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from collections.abc import Callable, Iterator, Sequence
@@ -31,7 +37,7 @@ def run_unordered(fn: Callable[..., Any], tasks: Sequence[tuple], workers: int |
 
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+        cluster = LocalCluster(n_workers=workers or default_workers(), threads_per_worker=1,
                                processes=True, host="127.0.0.1", dashboard_address=None)
         client = Client(cluster)
     else:
@@ -44,6 +50,29 @@ def run_unordered(fn: Callable[..., Any], tasks: Sequence[tuple], workers: int |
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+# s: what a local cluster of one worker per core adds to a run, less the tasks' own work:
+# its processes, each importing the package and loading the compiled kernels, and their
+# stopping. bench/bench_cluster_start.py measures it, from a new process as the command
+# line runs: a median of 6.4 s on the 2-core host (5.7 to 7.1 s over 7 rounds); 6 s taken
+CLUSTER_START_S = 6.0
+
+
+def default_workers() -> int:
+    """The workers of a local cluster by default: one per core."""
+    return os.cpu_count() or 1
+
+
+def cluster_pays(work_s: float, tasks: int, workers: int,
+                 start_s: float = CLUSTER_START_S) -> bool:
+    """Whether ``tasks`` tasks that take ``work_s`` wall seconds in all, one after the
+    other in this process, end sooner on a new local cluster of ``workers``: its start-up
+    ``start_s`` (s) plus the largest share of the tasks (ceil(tasks / workers) of them)
+    is less than ``work_s``. Never with one worker or one task: nothing runs beside."""
+    if workers <= 1 or tasks <= 1:
+        return False
+    return start_s + work_s * math.ceil(tasks / workers) / tasks < work_s
 
 
 SCHEDULER_URL = re.compile(r"^(tcp|tls)://[A-Za-z0-9.\-\[\]:]+:(\d{1,5})$")

@@ -29,7 +29,6 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import math
 import re
 import sys
 import time
@@ -52,7 +51,7 @@ from gear_vib_node.host.interrupt import StopRequest
 from gear_vib_node.model import faults
 
 __all__ = ["MANIFEST_COLUMNS", "TRAILING_COLUMNS", "DatasetFolder", "Member", "label_columns",
-           "make_member", "members_of", "plan", "read_manifest", "run_dataset"]
+           "make_member", "members_of", "read_manifest", "run_dataset"]
 
 
 # ---- members ---------------------------------------------------------------------------
@@ -340,15 +339,19 @@ Progress = Callable[[int, int, float, int], None]  # (done, total, wall s, faile
 
 
 def run_dataset(spec: DatasetSpec, out: Path, workers: int | None = None,
-                scheduler: str | None = None, progress: Progress | None = None
-                ) -> tuple[int, int]:
+                scheduler: str | None = None, progress: Progress | None = None,
+                announce: Callable[[str], None] | None = None) -> tuple[int, int]:
     """Make every member not yet done in ``out``; returns (computed now, failed now).
 
-    ``workers``/``scheduler`` as for cluster.run_unordered. With ``scheduler``, the
-    workers write the member files into ``out`` themselves: it must be a path every
-    worker sees (a shared file system).
+    ``workers``/``scheduler`` as for cluster.run_unordered, but for the default (neither):
+    this process, unless a local cluster of one worker per core ends the members sooner,
+    its start-up included (workload.choose, on the members timed as the dry run times
+    them). ``announce`` gets where they run, in words. With ``scheduler``, the workers
+    write the member files into ``out`` themselves: it must be a path every worker sees (a
+    shared file system).
     """
-    from gear_vib_node.batch.cluster import run_unordered
+    from gear_vib_node.batch.cluster import default_workers, run_unordered
+    from gear_vib_node.batch.workload import Work, choose, time_work
 
     members = members_of(spec)
     folder = DatasetFolder(out, spec)
@@ -356,6 +359,13 @@ def run_dataset(spec: DatasetSpec, out: Path, workers: int | None = None,
     if not folder.manifest_record.exists():  # a folder begun before manifest.json was
         write_manifest_record(folder.manifest_record, spec, folder.columns)
     todo = [m for m in members if m.id not in done]
+    # timing one member costs a moment; with one member or one core nothing runs beside
+    timed = workers is None and scheduler is None and len(todo) > 1 and default_workers() > 1
+    work = (time_work(spec, [m.params_json for m in todo]) if timed
+            else Work(len(todo), 0.0, 0.0, 0.0))
+    workers, where, why = choose(work, workers, scheduler)
+    if announce is not None:
+        announce(f"{where} ({why})" if why else where)
     tasks = [(m.params_json, spec.duration_s, spec.transient_s, spec.start_ns,
               str((out / m.file).resolve()), spec.channels, m.index) for m in todo]
     t0 = time.monotonic()
@@ -402,73 +412,3 @@ def print_progress(done: int, total: int, wall: float, failed: int) -> None:
     bad = f", {failed} failed" if failed else ""
     print(f"  {done}/{total} members{bad}, {wall:6.1f} s, eta {eta:6.1f} s", file=sys.stderr,
           flush=True)
-
-
-# ---- dry run ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Plan:
-    """What a dataset takes: members, simulated seconds, bytes on disk, wall seconds."""
-
-    members: list[Member]
-    todo: int
-    simulated_s: float
-    disk_bytes: int
-    wall_s: float
-    rate: float  # simulated s per wall s of one worker, calibrated
-    setup_s: float  # wall s of a member's set-up (equilibrium, tables), calibrated
-
-
-def plan(spec: DatasetSpec, out: Path, workers: int, calibrate_s: float = 0.1) -> Plan:
-    """The members, the totals and an estimate of the wall time on ``workers`` workers:
-    the first member is timed for ``calibrate_s`` simulated seconds (its set-up, then its
-    rate), and the members left to do are assumed to take as long each."""
-    from gear_vib_node.numerics.simulation import Simulation
-    from gear_vib_node.runtime.resources import estimate
-
-    members = members_of(spec)
-    done: set[str] = set()
-    if (out / "dataset.json").exists():
-        done = DatasetFolder(out, spec).open()
-    todo = [m for m in members if m.id not in done]
-    per = spec.transient_s + spec.duration_s
-    disk = sum(estimate(Params.from_json(m.params_json), spec.duration_s, spec.format,
-                        spec.topics or None, spec.channels or None).file_bytes
-               for m in todo)
-    rate, setup = 0.0, 0.0
-    if todo:
-        t0 = time.perf_counter()
-        sim = Simulation(Params.from_json(todo[0].params_json))
-        sim.run_for(0.2 * calibrate_s)  # loads the compiled kernels: set-up, not rate
-        t1 = time.perf_counter()
-        sim.run_for(calibrate_s)
-        t2 = time.perf_counter()
-        setup, rate = t1 - t0, calibrate_s / max(t2 - t1, 1e-9)
-    per_member = setup + per / rate if rate else 0.0
-    wall = per_member * math.ceil(len(todo) / max(workers, 1))
-    return Plan(members, len(todo), per * len(todo), disk, wall, rate, setup)
-
-
-def describe_plan(spec: DatasetSpec, p: Plan, workers: int, limit: int = 20) -> str:
-    """The dry run's text: a table of members (the first ``limit``), then the totals."""
-    from gear_vib_node.runtime.resources import _size
-
-    keys = [f.key for f in spec.factors]
-    lines = [f"{'member':8s} {'fault':10s} " + " ".join(f"{k:>24s}" for k in keys)
-             + f" {'seed':>6s}"]
-    for m in p.members[:limit]:
-        params = Params.from_json(m.params_json)
-        lines.append(f"{m.id:8s} {m.labels['fault']:10s} "
-                     + " ".join(f"{_cell(params[k])!s:>24s}" for k in keys)
-                     + f" {m.seed:6d}")
-    if len(p.members) > limit:
-        lines.append(f"... and {len(p.members) - limit} more")
-    lines.append(f"{len(p.members)} members ({p.todo} to do), {spec.format}; "
-                 f"{spec.transient_s + spec.duration_s:g} s simulated each "
-                 f"({spec.transient_s:g} s transient), {p.simulated_s:g} s in all")
-    lines.append(f"disk: about {_size(p.disk_bytes)} (uncompressed payload; zstd MCAP is "
-                 "smaller)")
-    if p.todo:
-        lines.append(f"time: about {p.wall_s / 60:.1f} min on {workers} worker(s) "
-                     f"(calibrated on the first member to do: {p.rate:.1f}x real time, "
-                     f"{p.setup_s:.1f} s set-up per member)")
-    return "\n".join(lines)

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -60,7 +59,9 @@ def _build_dataset(sub) -> None:
                          "takes (one member is timed briefly); make nothing")
     grp = ds.add_mutually_exclusive_group()
     grp.add_argument("--workers", type=int, default=None, metavar="N",
-                     help="local Dask workers (default: one per core; 0 = no Dask)")
+                     help="local Dask workers (0 = in this process; default: in this "
+                          "process where the members take less than a local cluster's "
+                          "start-up would save, else one worker per core)")
     grp.add_argument("--scheduler", metavar="tcp://host:8786",
                      help="an existing Dask scheduler; DIR must be on a file system every "
                           "worker sees")
@@ -122,13 +123,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_dataset(args: argparse.Namespace) -> int:
     """``gear-vib dataset``: check the spec and its members, then run them (or plan)."""
-    from gear_vib_node.batch.dataset import (
-        DatasetStopError,
-        describe_plan,
-        plan,
-        print_progress,
-        run_dataset,
-    )
+    from gear_vib_node.batch.dataset import DatasetStopError, print_progress, run_dataset
+    from gear_vib_node.batch.dataset_plan import describe_plan, plan
     from gear_vib_node.batch.dataset_spec import DatasetSpec
 
     if args.workers is not None and not 0 <= args.workers <= 1024:
@@ -137,16 +133,20 @@ def cmd_dataset(args: argparse.Namespace) -> int:
         check_scheduler(args.scheduler)
     spec = DatasetSpec.read(args.spec)
     out = check_output(args.out, "--out", folder=True, inputs=[args.spec])
-    workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if args.dry_run:
-        print(describe_plan(spec, plan(spec, out, max(workers, 1)), max(workers, 1)))
+        print(describe_plan(spec, plan(spec, out, args.workers, args.scheduler)))
         return 0
     if args.scheduler is not None:
         reach_scheduler(args.scheduler)
     print(f"gear-vib dataset: {spec.member_count} members of {args.spec} into {out}",
           file=sys.stderr)
+
+    def announce(where: str) -> None:
+        print(f"  {where}", file=sys.stderr, flush=True)
+
     try:
-        done, failed = run_dataset(spec, out, args.workers, args.scheduler, print_progress)
+        done, failed = run_dataset(spec, out, args.workers, args.scheduler, print_progress,
+                                   announce)
     except DatasetStopError as exc:
         print(f"gear-vib: {exc}", file=sys.stderr)
         return EXIT_INTERRUPTED
