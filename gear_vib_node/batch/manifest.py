@@ -45,12 +45,13 @@ TRAILING_COLUMNS: dict[str, str] = {
     "samples": "model-rate samples written (the same as model_samples; its name before)",
     "model_rate_hz": "sample rate of the model's channels (t, the model's channels, the "
                      "tacho levels): output.sample_rate_hz",
-    "model_samples": "rows of each model-rate channel: duration_s x model_rate_hz",
+    "model_samples": "rows of each model-rate channel the file keeps: duration_s x "
+                     "model_rate_hz",
     "sensor_rate_hz": "sample rate of the sensor's channels (sensor_t and each "
                       "accelerometer's): model_rate_hz / sensor.decimation; empty without "
                       "sensors",
-    "sensor_samples": "rows of each sensor channel: duration_s x sensor_rate_hz (0 without "
-                      "sensors)",
+    "sensor_samples": "rows of each sensor channel the file keeps: duration_s x "
+                      "sensor_rate_hz (0 without sensors)",
     "wall_s": "wall time of the member",
     "bytes": "size of the member's file",
     "sha256": "SHA-256 of the member's file: a rerun redoes a member whose file differs",
