@@ -59,12 +59,56 @@ def test_the_manifest_lists_every_member_and_each_file_carries_its_labels(two_wo
         rec = load(out / r["file"], strict=True)
         assert set(rec.topics) == {"/sensor", "/rotation"}  # the spec's topics only
         assert rec.condition["crack_depth_mm"][0] == float(r["crack_depth_mm"])
-        assert rec.condition["speed_rpm"][0] == pytest.approx(float(r["speed_rpm"]), rel=1e-12)
+        # the same number: 1500.0 in both, not 1500.0000000000002 in the file
+        assert rec.condition["speed_rpm"][0] == float(r["speed_rpm"])
+        assert repr(rec.condition_log[0]["speed_rpm"]) == r["speed_rpm"]
         assert rec.params["sensor.seed"] == int(r["sensor.seed"])
         assert rec.params["operating.torque_noise_seed"] == int(r["seed"])
-        # decimation 2, less the chain's delay (a millisecond) at the end
-        assert 0 <= int(r["samples"]) // 2 - rec.topics["/sensor"]["t"].size < 64
+        # each channel group's rate and rows, as the file has them
+        assert (r["model_rate_hz"], r["sensor_rate_hz"]) == ("51200.0", "25600.0")
+        assert rec.meta["sensor_rate_hz"] == r["sensor_rate_hz"]
+        assert int(r["model_samples"]) == int(r["samples"]) == 0.2 * 51200
+        assert int(r["sensor_samples"]) == rec.topics["/sensor"]["t"].size == 0.2 * 25600
+        assert rec.topics["/rotation"]["t"].size == int(r["model_samples"])
+        # the base's keys and where the crack sits, by dotted name
+        assert (r["mesh.stiffness_model"], r["model.fractal"]) == ("potential_energy", "False")
+        assert (r["fault.crack_gear"], r["fault.crack_tooth"]) == ("pinion", "0")
         assert len(rec.pulses["t"]) >= 4
+
+
+def test_manifest_json_gives_every_column_its_unit_and_the_spec(two_workers):
+    import json
+
+    spec, out = two_workers
+    record = json.loads((out / "manifest.json").read_text())
+    columns = record["columns"]
+    assert list(columns) == list(read_manifest(out / "manifest.csv")[0])  # the CSV's order
+    assert all(set(c) == {"unit", "description"} and c["description"]
+               for c in columns.values())
+    units = {k: c["unit"] for k, c in columns.items()}
+    assert (units["speed_rpm"], units["crack_depth_mm"], units["model.fractal"],
+            units["sensor_rate_hz"], units["sensor_samples"], units["duration_s"],
+            units["bytes"], units["fault"], units["mesh.stiffness_model"],
+            units["fault.crack_tooth"]) == ("rpm", "mm", "", "Hz", "1", "s", "B", "",
+                                            "", "1")
+    assert record["spec"] == spec.raw and record["spec_hash"] == spec.digest
+
+
+def test_the_manifest_names_where_each_fault_kind_sits(tmp_path):
+    """The fixed keys of every fault kind the dataset may hold (a factor's, the base's)
+    are label columns, and the base's keys; no other kind's."""
+    from gear_vib_node.batch.dataset import label_columns
+
+    spec = _spec(tmp_path, {
+        "base": {"parameters": {"supports.bearing_model": "ball",
+                                "fault.bearing_location": "outer"}},
+        "factors": {"fault.bearing_defect_mm": [0.0, 0.5]}, "duration_s": 0.1})
+    columns = label_columns(spec)
+    assert {"supports.bearing_model", "fault.bearing_location", "fault.bearing_shaft",
+            "bearing_defect_mm"} <= set(columns)
+    assert not {"fault.bearing_defect_mm", "fault.crack_tooth"} & set(columns)
+    assert len(columns) == len(set(columns))
+    assert [m.labels["fault.bearing_shaft"] for m in members_of(spec)] == ["pinion"] * 2
 
 
 def test_a_rerun_computes_nothing_and_a_changed_spec_is_refused(two_workers, tmp_path):
@@ -235,8 +279,50 @@ def test_the_dry_run_prints_the_members_and_the_totals_and_makes_nothing(tmp_pat
     assert "m00000" in text and "m00003" in text
     assert "4 members (4 to do), mcap; 0.25 s simulated each" in text
     assert "1 s in all" in text and "disk: about" in text
-    assert "min on 2 worker(s)" in text and "x real time" in text
+    assert "on a local cluster of 2 worker(s), 6 s of it the cluster's start-up" in text
+    assert "x real time" in text
     assert not out.exists()
+
+
+def test_by_default_a_small_dataset_runs_in_this_process(tmp_path, monkeypatch):
+    """Without --workers, members whose work is less than a local cluster's start-up
+    would save run in this process, and the run says so (two cores assumed: on one, this
+    process anyway); the dry run's estimate is the same, and a cluster's includes its
+    start-up."""
+    from gear_vib_node.batch import cluster, dataset_plan, workload
+
+    monkeypatch.setattr(cluster, "default_workers", lambda: 2)
+    monkeypatch.setattr(workload, "default_workers", lambda: 2)
+    spec = _spec(tmp_path, {"base": {"parameters": {"model.fractal": False}},
+                            "factors": {"operating.speed_rpm": [1500, 1800]},
+                            "duration_s": 0.05, "transient_s": 0.0, "format": "npz"})
+    said: list[str] = []
+    assert run_dataset(spec, tmp_path / "d", announce=said.append) == (2, 0)
+    assert said[0].startswith("in this process (about ")
+    assert "a local cluster would save less than its start-up, 6 s, costs" in said[0]
+    p = dataset_plan.plan(spec, tmp_path / "new")
+    assert (p.workers, p.where, p.start_s) == (0, "in this process", 0.0)
+    assert p.wall_s == pytest.approx(p.work.total_s)
+    on_two = dataset_plan.plan(spec, tmp_path / "new", workers=2)
+    assert on_two.wall_s == pytest.approx(6.0 + on_two.work.per_member_s)
+
+
+def test_a_cluster_is_chosen_where_it_ends_sooner_its_start_up_included(monkeypatch):
+    from gear_vib_node.batch import workload
+    from gear_vib_node.batch.cluster import CLUSTER_START_S, cluster_pays
+    from gear_vib_node.batch.workload import Work, choose
+
+    assert CLUSTER_START_S == 6.0
+    assert not cluster_pays(11.9, 4, 2) and cluster_pays(12.1, 4, 2)  # 6 + 6.05 < 12.1
+    assert not cluster_pays(100.0, 1, 2) and not cluster_pays(100.0, 8, 1)
+    assert not cluster_pays(12.1, 3, 2)  # the busiest worker does 2 of the 3
+    monkeypatch.setattr(workload, "default_workers", lambda: 2)
+    small, large = Work(4, 0.45, 0.05, 10.0), Work(400, 1.3, 0.05, 10.0)  # 0.4 s, 72 s
+    assert choose(small, None, None)[:2] == (0, "in this process")
+    assert choose(large, None, None)[:2] == (2, "on a local cluster of 2 workers")
+    assert choose(small, 2, None) == (2, "on a local cluster of 2 worker(s)", "")
+    assert choose(large, 0, None) == (0, "in this process", "")  # as asked
+    assert choose(Work(1, 100.0, 0.0, 1.0), None, None)[0] == 0  # one member
 
 
 def test_the_manifest_columns_are_documented():

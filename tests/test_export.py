@@ -138,12 +138,15 @@ def test_parquet_windows_are_the_members_samples_at_their_hop(work):
 
 def test_parts_end_at_a_members_end_and_the_folder_reads_whole(work, tmp_path):
     out = tmp_path / "parts"
+    whole = pq.read_table(work / "tiny-windows")
+    per_member = whole.num_rows // len(set(whole["member"].to_pylist()))
+    # a part closes at the member that reaches its rows: two members a part
     cli("export", str(work / "tiny"), "--format", "parquet", "--out", str(out), "--window-s",
-        str(WINDOW), "--hop-s", str(HOP), "--rows-per-file", "7", *HOLD)
+        str(WINDOW), "--hop-s", str(HOP), "--rows-per-file", str(2 * per_member - 1), *HOLD)
     with open(out / "_manifest.csv", newline="") as fh:
         part_of = {r["member"]: r["export_file"] for r in csv.DictReader(fh)}
     parts = sorted(p.name for p in out.glob("*.parquet"))
-    assert parts == ["part-00000.parquet", "part-00001.parquet"]  # 6 rows a member
+    assert parts == ["part-00000.parquet", "part-00001.parquet"]
     assert sorted(set(part_of.values())) == parts
     for part in parts:
         members = set(pq.read_table(out / part)["member"].to_pylist())

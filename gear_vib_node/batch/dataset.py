@@ -12,9 +12,11 @@ load, the pitting layout) to its seed.
 
 Files in the dataset folder ``DIR``:
 - ``m00000.mcap`` (or ``.npz``), one per member;
-- ``manifest.csv``: one row per member (columns: ``MANIFEST_COLUMNS``, then the labels:
-  the case, the condition channels, the keys of the factors and cases, the seeds),
-  written as members finish and sorted by member at the end;
+- ``manifest.csv``: one row per member (columns: batch/manifest.py: ``MANIFEST_COLUMNS``,
+  the labels: the case, the condition channels, the keys of the cases and factors, the
+  base's keys, the faults' places and the seeds, then ``TRAILING_COLUMNS``), written as
+  members finish and sorted by member at the end;
+- ``manifest.json``: each column's unit and description, and the spec;
 - ``dataset.json``: the spec as read, the contents of the files it names, its hash and
   the package version. A rerun with the same spec computes only what is missing (or
   failed); a changed spec is refused, so a folder never mixes specs.
@@ -28,7 +30,6 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import math
 import re
 import sys
 import time
@@ -38,35 +39,20 @@ from pathlib import Path
 from typing import Any
 
 from gear_vib_node.batch.dataset_spec import SEED_KEYS, DatasetSpec, package_version, spec_error
+from gear_vib_node.batch.manifest import (
+    MANIFEST_COLUMNS,
+    TRAILING_COLUMNS,
+    label_columns,
+    write_manifest_record,
+)
 from gear_vib_node.config.params import Params
 from gear_vib_node.contract.channels import CONDITION_KEYS
 from gear_vib_node.errors import ParamError, UserError, shorten
 from gear_vib_node.host.interrupt import StopRequest
 from gear_vib_node.model import faults
 
-# column -> meaning; the manifest's first columns, before the labels
-MANIFEST_COLUMNS: dict[str, str] = {
-    "member": "the member's id (m00000 ...), its index in the spec's order",
-    "file": "its file, relative to the dataset folder",
-    "status": "done, or failed (see message)",
-    "fault": f"the fault kinds present ({', '.join(k.name for k in faults.KINDS)}; "
-             "joined by +), or healthy",
-}
-
-
-TRAILING_COLUMNS: dict[str, str] = {
-    "replicate": "the replicate's index",
-    "seed": "the replicate's seed (set on every seed key)",
-    "duration_s": "seconds of output recorded",
-    "transient_s": "seconds simulated and discarded before",
-    "samples": "output samples written",
-    "wall_s": "wall time of the member (s)",
-    "bytes": "size of the member's file (bytes)",
-    "sha256": "SHA-256 of the member's file: a rerun redoes a member whose file differs",
-    "spec_hash": "hash of the spec (dataset.json)",
-    "version": "gear_vib_node version",
-    "message": "why a member failed (empty when done)",
-}
+__all__ = ["MANIFEST_COLUMNS", "TRAILING_COLUMNS", "DatasetFolder", "Member", "label_columns",
+           "make_member", "members_of", "read_manifest", "run_dataset"]
 
 
 # ---- members ---------------------------------------------------------------------------
@@ -90,6 +76,7 @@ def members_of(spec: DatasetSpec) -> list[Member]:
     import itertools
 
     base = spec.base_params()
+    keys = [c for c in label_columns(spec) if c not in CONDITION_KEYS and c != "case"]
     width = max(5, len(str(spec.member_count - 1)))
     grids = [f.values for f in spec.factors]
     out = []
@@ -112,7 +99,7 @@ def members_of(spec: DatasetSpec) -> list[Member]:
             raise spec_error(f"member {mid} ({shown})", str(exc)) from exc
         if spec.channels:
             _check_channels(spec.channels, params, mid)
-        labels = _labels(params, spec, case)
+        labels = _labels(params, keys, case)
         out.append(Member(index, mid, f"{mid}.{spec.format}", params.to_json(),
                           index % len(spec.seeds), seed, labels))
     return out
@@ -139,28 +126,14 @@ def _check_channels(channels: Sequence[str], params: Params, mid: str) -> None:
                               f"allowed {', '.join(allowed)}")
 
 
-def label_columns(spec: DatasetSpec) -> list[str]:
-    """The manifest's label columns: ``case`` (with cases), the condition channels, then
-    each key of the cases and factors that the condition does not carry, then each seed
-    key."""
-    return [*(["case"] if spec.cases else []), *CONDITION_KEYS, *_extra_keys(spec),
-            *spec.seed_keys]
-
-
-def _extra_keys(spec: DatasetSpec) -> list[str]:
-    """The keys the cases and factors set that the condition does not carry, in order."""
-    carried = set(CONDITION_KEYS.values())
-    keys = [k for c in spec.cases for k in c.values] + [f.key for f in spec.factors]
-    return [k for k in dict.fromkeys(keys) if k not in carried]
-
-
-def _labels(params: Params, spec: DatasetSpec, case: Any) -> dict[str, Any]:
+def _labels(params: Params, keys: Sequence[str], case: Any = None) -> dict[str, Any]:
+    """The fault label, the member's case (with cases), the condition channels at the
+    start, and the dotted ``keys``."""
     labels: dict[str, Any] = {"fault": fault_label(params)}
     if case is not None:
         labels["case"] = case.name
     labels.update({name: params[key] for name, key in CONDITION_KEYS.items()})
-    labels.update({k: params[k] for k in _extra_keys(spec)})
-    labels.update({k: params[k] for k in spec.seed_keys})
+    labels.update({k: params[k] for k in keys})
     return labels
 
 
@@ -172,12 +145,14 @@ def fault_label(params: Params) -> str:
 # ---- one member (runs in a Dask worker) ------------------------------------------------
 def make_member(params_json: str, duration_s: float, transient_s: float, start_ns: int,
                 path: str, channels: Sequence[str]) -> dict[str, Any]:
-    """Simulate one member into ``path``; returns its status, samples and wall time.
+    """Simulate one member into ``path``; returns its status, each channel group's rate
+    (Hz) and rows, and its wall time (s).
 
     Pure but for the file it writes: the result depends on the arguments only. A failure
     the member itself causes (the solver, the disk) is a status, not an exception, so
     one member does not stop the dataset.
     """
+    from gear_vib_node.config.runmeta import sensor_rate_hz
     from gear_vib_node.errors import RecorderError
     from gear_vib_node.numerics.dopri5 import SolverError
     from gear_vib_node.runtime.offline import run_offline
@@ -189,14 +164,19 @@ def make_member(params_json: str, duration_s: float, transient_s: float, start_n
     outlet = (NpzOutlet(target, _npz_keep(channels)) if target.suffix == ".npz"
               else McapOutlet(target, params))
     t0 = time.perf_counter()
+    sensor_rate = sensor_rate_hz(params)
+    rates = {"model_rate_hz": float(params["output.sample_rate_hz"]),
+             "sensor_rate_hz": "" if sensor_rate is None else sensor_rate}
     try:
         summary = run_offline(params, duration_s, [outlet], transient_s, None, start_ns)
     except (SolverError, RecorderError, UserError) as exc:
         remove_member_files(target)
-        return {"status": "failed", "message": str(exc), "samples": 0,
+        return {"status": "failed", "message": str(exc), "samples": 0, **rates,
+                "model_samples": 0, "sensor_samples": 0,
                 "wall_s": round(time.perf_counter() - t0, 3)}
     size, digest = file_digest(target)
-    return {"status": "done", "message": "", "samples": summary.samples,
+    return {"status": "done", "message": "", "samples": summary.samples, **rates,
+            "model_samples": summary.samples, "sensor_samples": outlet.sensor_rows,
             "wall_s": round(time.perf_counter() - t0, 3), "bytes": size, "sha256": digest}
 
 
@@ -255,14 +235,16 @@ class DatasetFolder:
         self.folder = folder
         self.spec = spec
         self.manifest = folder / "manifest.csv"
+        self.manifest_record = folder / "manifest.json"
         self.record = folder / "dataset.json"
         self.columns = [*MANIFEST_COLUMNS, *label_columns(spec), *TRAILING_COLUMNS]
 
     def open(self) -> set[str]:
         """Check the folder against the spec; return the ids of the members done.
 
-        A new folder gets ``dataset.json`` first. A folder of another spec is refused with
-        what differs; a folder that is not a dataset's, and not empty, is refused."""
+        A new folder gets ``dataset.json`` first, and ``manifest.json`` (which the spec
+        alone decides). A folder of another spec is refused with what differs; a folder
+        that is not a dataset's, and not empty, is refused."""
         if self.folder.exists() and not self.folder.is_dir():
             raise UserError(f"--out {self.folder}: is a file; allowed a folder")
         if not self.record.exists():
@@ -271,6 +253,7 @@ class DatasetFolder:
                                 "(no dataset.json); allowed a new or empty folder")
             self.folder.mkdir(parents=True, exist_ok=True)
             self._write_record()
+            write_manifest_record(self.manifest_record, self.spec, self.columns)
             return set()
         self._check_record()
         if not self.manifest.exists():
@@ -362,20 +345,33 @@ Progress = Callable[[int, int, float, int], None]  # (done, total, wall s, faile
 
 
 def run_dataset(spec: DatasetSpec, out: Path, workers: int | None = None,
-                scheduler: str | None = None, progress: Progress | None = None
-                ) -> tuple[int, int]:
+                scheduler: str | None = None, progress: Progress | None = None,
+                announce: Callable[[str], None] | None = None) -> tuple[int, int]:
     """Make every member not yet done in ``out``; returns (computed now, failed now).
 
-    ``workers``/``scheduler`` as for cluster.run_unordered. With ``scheduler``, the
-    workers write the member files into ``out`` themselves: it must be a path every
-    worker sees (a shared file system).
+    ``workers``/``scheduler`` as for cluster.run_unordered, but for the default (neither):
+    this process, unless a local cluster of one worker per core ends the members sooner,
+    its start-up included (workload.choose, on the members timed as the dry run times
+    them). ``announce`` gets where they run, in words. With ``scheduler``, the workers
+    write the member files into ``out`` themselves: it must be a path every worker sees (a
+    shared file system).
     """
-    from gear_vib_node.batch.cluster import run_unordered
+    from gear_vib_node.batch.cluster import default_workers, run_unordered
+    from gear_vib_node.batch.workload import Work, choose, time_work
 
     members = members_of(spec)
     folder = DatasetFolder(out, spec)
     done = folder.open()
+    if not folder.manifest_record.exists():  # a folder begun before manifest.json was
+        write_manifest_record(folder.manifest_record, spec, folder.columns)
     todo = [m for m in members if m.id not in done]
+    # timing one member costs a moment; with one member or one core nothing runs beside
+    timed = workers is None and scheduler is None and len(todo) > 1 and default_workers() > 1
+    work = (time_work(spec, [m.params_json for m in todo]) if timed
+            else Work(len(todo), 0.0, 0.0, 0.0))
+    workers, where, why = choose(work, workers, scheduler)
+    if announce is not None:
+        announce(f"{where} ({why})" if why else where)
     tasks = [(m.params_json, spec.duration_s, spec.transient_s, spec.start_ns,
               str((out / m.file).resolve()), spec.channels, m.index) for m in todo]
     t0 = time.monotonic()
@@ -422,75 +418,3 @@ def print_progress(done: int, total: int, wall: float, failed: int) -> None:
     bad = f", {failed} failed" if failed else ""
     print(f"  {done}/{total} members{bad}, {wall:6.1f} s, eta {eta:6.1f} s", file=sys.stderr,
           flush=True)
-
-
-# ---- dry run ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Plan:
-    """What a dataset takes: members, simulated seconds, bytes on disk, wall seconds."""
-
-    members: list[Member]
-    todo: int
-    simulated_s: float
-    disk_bytes: int
-    wall_s: float
-    rate: float  # simulated s per wall s of one worker, calibrated
-    setup_s: float  # wall s of a member's set-up (equilibrium, tables), calibrated
-
-
-def plan(spec: DatasetSpec, out: Path, workers: int, calibrate_s: float = 0.1) -> Plan:
-    """The members, the totals and an estimate of the wall time on ``workers`` workers:
-    the first member is timed for ``calibrate_s`` simulated seconds (its set-up, then its
-    rate), and the members left to do are assumed to take as long each."""
-    from gear_vib_node.numerics.simulation import Simulation
-    from gear_vib_node.runtime.resources import estimate
-
-    members = members_of(spec)
-    done: set[str] = set()
-    if (out / "dataset.json").exists():
-        done = DatasetFolder(out, spec).open()
-    todo = [m for m in members if m.id not in done]
-    per = spec.transient_s + spec.duration_s
-    disk = sum(estimate(Params.from_json(m.params_json), spec.duration_s, spec.format,
-                        spec.topics or None, spec.channels or None).file_bytes
-               for m in todo)
-    rate, setup = 0.0, 0.0
-    if todo:
-        t0 = time.perf_counter()
-        sim = Simulation(Params.from_json(todo[0].params_json))
-        sim.run_for(0.2 * calibrate_s)  # loads the compiled kernels: set-up, not rate
-        t1 = time.perf_counter()
-        sim.run_for(calibrate_s)
-        t2 = time.perf_counter()
-        setup, rate = t1 - t0, calibrate_s / max(t2 - t1, 1e-9)
-    per_member = setup + per / rate if rate else 0.0
-    wall = per_member * math.ceil(len(todo) / max(workers, 1))
-    return Plan(members, len(todo), per * len(todo), disk, wall, rate, setup)
-
-
-def describe_plan(spec: DatasetSpec, p: Plan, workers: int, limit: int = 20) -> str:
-    """The dry run's text: a table of members (the first ``limit``), then the totals."""
-    from gear_vib_node.runtime.resources import _size
-
-    keys = [f.key for f in spec.factors]
-    case = f"{'case':16s} " if spec.cases else ""
-    lines = [f"{'member':8s} {case}{'fault':10s} " + " ".join(f"{k:>24s}" for k in keys)
-             + f" {'seed':>6s}"]
-    for m in p.members[:limit]:
-        params = Params.from_json(m.params_json)
-        case = f"{m.labels['case']:16s} " if spec.cases else ""
-        lines.append(f"{m.id:8s} {case}{m.labels['fault']:10s} "
-                     + " ".join(f"{_cell(params[k])!s:>24s}" for k in keys)
-                     + f" {m.seed:6d}")
-    if len(p.members) > limit:
-        lines.append(f"... and {len(p.members) - limit} more")
-    lines.append(f"{len(p.members)} members ({p.todo} to do), {spec.format}; "
-                 f"{spec.transient_s + spec.duration_s:g} s simulated each "
-                 f"({spec.transient_s:g} s transient), {p.simulated_s:g} s in all")
-    lines.append(f"disk: about {_size(p.disk_bytes)} (uncompressed payload; zstd MCAP is "
-                 "smaller)")
-    if p.todo:
-        lines.append(f"time: about {p.wall_s / 60:.1f} min on {workers} worker(s) "
-                     f"(calibrated on the first member to do: {p.rate:.1f}x real time, "
-                     f"{p.setup_s:.1f} s set-up per member)")
-    return "\n".join(lines)

@@ -5,6 +5,10 @@ decimated to the sensor rate.
 
 ``SensorChain.process`` takes chunks in order and returns the sensor samples whose
 anti-alias window is complete: the same samples, bit for bit, however the run is cut.
+A sample's window reaches ``lookahead_samples`` internal samples past it, so a stream
+runs that far behind the model; a run that ends (runtime/offline.py) is simulated that
+much further, and those rows complete exactly the sensor samples up to its last output
+sample.
 """
 
 from __future__ import annotations
@@ -47,7 +51,7 @@ class SensorChain:
     def __init__(self, params: Params):
         self.fs_internal = float(params["output.sample_rate_hz"])
         self.step = int(params["sensor.decimation"])
-        self.rate_hz = self.fs_internal / self.step
+        self.rate_hz = self.fs_internal / self.step  # as runmeta.sensor_rate_hz says
         edge = PASSBAND * self.rate_hz
         self.housing = Housing.of(params, self.fs_internal, edge)
         places = params["sensor.locations"]
@@ -93,7 +97,14 @@ class SensorChain:
     @property
     def delay_s(self) -> float:
         """How far the sensor stream runs behind the model (s)."""
-        return self._daq[0].delay_samples / self.fs_internal if self._daq else 0.0
+        return self.lookahead_samples / self.fs_internal
+
+    @property
+    def lookahead_samples(self) -> int:
+        """Internal samples the anti-alias window reaches past a sensor sample: the model
+        rows after a run's last output sample that its last sensor samples need (58, 1.1
+        ms, at the defaults)."""
+        return self._daq[0].delay_samples if self._daq else 0
 
     def sensed(self, i: int, states: np.ndarray, values: np.ndarray
                ) -> tuple[np.ndarray, int]:

@@ -5,11 +5,18 @@ complete: finish the file) and ``abort()`` (the run failed: leave nothing half-m
 ``meta`` is the run's self-description (runmeta.RunMeta), which every outlet stores with
 the data, so a file always says how it was made.
 
+An outlet that carries the sensor stream also has ``lookahead_samples`` (model rows its
+anti-alias filter needs past the run's last sample, measurement/chain.py) and
+``write_lookahead(chunk)``: after the last chunk, run_offline simulates that many more
+rows and hands them over, for the sensor samples they complete; nothing else of them is
+written, so the model's channels end where the run does and the sensor's with them.
+
 Folders: a missing folder of an output path is created.
 """
 
 from __future__ import annotations
 
+import json
 import shutil
 import tempfile
 import zipfile
@@ -22,7 +29,7 @@ import numpy as np
 
 from gear_vib_node.config.params import Params
 from gear_vib_node.config.runmeta import RunMeta
-from gear_vib_node.contract.channels import CHANNELS, CONDITION
+from gear_vib_node.contract.channels import CHANNELS, CONDITION, NPZ_PULSES, npz_channel
 from gear_vib_node.contract.topics import published_topics
 from gear_vib_node.contract.wire import Serialized
 from gear_vib_node.errors import UserError
@@ -50,13 +57,16 @@ class Outlet(Protocol):
 class NpzOutlet:
     """Streams chunks into one npz: one float64 array per channel (``t`` included),
     ``params_json`` (the resolved parameters), ``version``, ``model_kind``,
-    ``sample_rate_hz``, ``start_time_ns``, ``scenario`` (its YAML, empty without), the
+    ``sample_rate_hz`` (the model's channels'), ``sensor_rate_hz`` (the sensor's; with
+    sensors only), ``start_time_ns``, ``scenario`` (its YAML, empty without), the
     tachometers' ``tacho_pinion`` and ``tacho_gear`` (V, per sample) and their pulses
     ``pulse_t``, ``pulse_shaft``, ``pulse_index`` (tacho.py), the sensor topic's columns
-    as ``sensor_t`` and ``sensor_<column>`` (measurement/chain.py; at the sensor rate,
-    ending the chain's delay before the model's channels; none without sensors), and the
+    as ``sensor_t`` and ``sensor_<column>`` (measurement/chain.py; at the sensor rate, up
+    to the last model sample, given the look-ahead; none without sensors), and the
     ground truth: ``condition_<name>`` for every channel of the condition topic, a row at
-    each chunk's start and at each change (``condition_t`` when).
+    each chunk's start and at each change (``condition_t`` when). ``units_json``: JSON of
+    every numeric array's name -> its unit (the channel vocabulary's,
+    contract/channels.npz_channel; the rates Hz, the start ns).
 
     ``keep``: the names of the per-sample arrays to write (channels, tacho levels,
     ``sensor_<column>``); None keeps them all. The metadata, the pulses and the condition
@@ -81,6 +91,7 @@ class NpzOutlet:
         self._sensors: SensorChain | None = None
         self._sensor_files: list[IO[bytes]] = []
         self._sensor_rows = 0
+        self.sensor_rows = 0  # the sensor's rows the last run made (kept after close)
 
     def open(self, meta: RunMeta) -> None:
         """Create the temporary channel files beside the target."""
@@ -89,6 +100,7 @@ class NpzOutlet:
         self._files = [open(self._dir / f"{name}.raw", "wb")  # noqa: SIM115 - closed in close
                        for name in (*self._kept(), "pulses")]
         self._meta = meta
+        self.sensor_rows = 0
         params = Params.from_json(meta.params_json)
         self._tacho = Tacho.of(params)
         self._sensors = SensorChain.of(params)
@@ -115,11 +127,28 @@ class NpzOutlet:
         self._rows += len(chunk)
         self._condition.append(chunk.condition_rows())  # a row or a few per chunk
         if self._sensors is not None:
-            out = self._sensors.process(chunk.first_index, chunk.states, chunk.values)
-            for name, fh in zip(self._sensor_names(), self._sensor_files, strict=True):
-                column = out.table[:, self._sensors.names.index(name)]
-                fh.write(np.ascontiguousarray(column, dtype="<f8").tobytes())
-            self._sensor_rows += out.table.shape[0]
+            self._write_sensor(chunk.first_index, chunk.states, chunk.values)
+
+    @property
+    def lookahead_samples(self) -> int:
+        """Model rows past the run's end its sensor samples need (0 without sensors)."""
+        return self._sensors.lookahead_samples if self._sensors is not None else 0
+
+    def write_lookahead(self, chunk: Chunk) -> None:
+        """The sensor samples that the rows after the run's last (``chunk``, at least
+        ``lookahead_samples`` of them) complete; the rows themselves are not written."""
+        n = self.lookahead_samples
+        if n:
+            self._write_sensor(chunk.first_index, chunk.states[:n], chunk.values[:n])
+
+    def _write_sensor(self, first_index: int, states: np.ndarray, values: np.ndarray
+                      ) -> None:
+        out = self._sensors.process(first_index, states, values)
+        for name, fh in zip(self._sensor_names(), self._sensor_files, strict=True):
+            column = out.table[:, self._sensors.names.index(name)]
+            fh.write(np.ascontiguousarray(column, dtype="<f8").tobytes())
+        self._sensor_rows += out.table.shape[0]
+        self.sensor_rows = self._sensor_rows
 
     def close(self) -> None:
         """Build the archive and move it into place."""
@@ -135,13 +164,14 @@ class NpzOutlet:
                 for name in self._sensor_names():
                     self._add_channel(zf, f"sensor_{name}", self._sensor_rows)
                 pulses = np.fromfile(self._dir / "pulses.raw", dtype="<f8").reshape(-1, 3)
-                for i, name in enumerate(("pulse_t", "pulse_shaft", "pulse_index")):
+                for i, name in enumerate(NPZ_PULSES):
                     _add_array(zf, name, np.ascontiguousarray(pulses[:, i]))
                 for key, value in self._scalars().items():
                     _add_array(zf, key, np.array(value))
                 cond = np.vstack(self._condition).reshape(-1, len(CONDITION))
                 for i, name in enumerate(CONDITION):
                     _add_array(zf, f"condition_{name}", np.ascontiguousarray(cond[:, i]))
+                _add_array(zf, "units_json", np.array(json.dumps(self._units(zf))))
             tmp.replace(self.path)
         finally:
             tmp.unlink(missing_ok=True)
@@ -149,9 +179,24 @@ class NpzOutlet:
 
     def _scalars(self) -> dict:
         m = self._meta
-        return {"params_json": m.params_json, "version": m.version,
-                "model_kind": m.model_kind, "sample_rate_hz": m.sample_rate_hz,
-                "start_time_ns": m.start_ns, "scenario": m.scenario}
+        out = {"params_json": m.params_json, "version": m.version,
+               "model_kind": m.model_kind, "sample_rate_hz": m.sample_rate_hz,
+               "start_time_ns": m.start_ns, "scenario": m.scenario}
+        if m.sensor_rate_hz is not None:
+            out["sensor_rate_hz"] = m.sensor_rate_hz
+        return out
+
+    @staticmethod
+    def _units(zf: zipfile.ZipFile) -> dict[str, str]:
+        """Every numeric array written so far -> its unit, in the archive's order."""
+        own = {"sample_rate_hz": "Hz", "sensor_rate_hz": "Hz", "start_time_ns": "ns"}
+        out = {}
+        for entry in zf.namelist():
+            name = entry.removesuffix(".npy")
+            channel = npz_channel(name)
+            if channel is not None or name in own:
+                out[name] = channel.unit if channel is not None else own[name]
+        return out
 
     def _add_channel(self, zf: zipfile.ZipFile, name: str, rows: int | None = None) -> None:
         header = {"descr": "<f8", "fortran_order": False,
@@ -205,9 +250,31 @@ class McapOutlet:
 
     def write(self, chunk: Chunk) -> None:
         """The chunk's messages, serialised once."""
+        self._record(self._messages.chunk(chunk))
+
+    @property
+    def lookahead_samples(self) -> int:
+        """Model rows past the run's end its sensor samples need (0 without sensors)."""
+        sensors = self._messages.sensors if self._messages is not None else None
+        return sensors.lookahead_samples if sensors is not None else 0
+
+    @property
+    def sensor_rows(self) -> int:
+        """The sensor's rows the run made so far (0 without sensors)."""
+        return self._messages.sensor_rows if self._messages is not None else 0
+
+    def write_lookahead(self, chunk: Chunk) -> None:
+        """The sensor's messages of the samples that the rows after the run's last
+        (``chunk``) complete; the rows' own topics are not recorded."""
+        n = self.lookahead_samples
+        if n:
+            self._record(self._messages.lookahead(chunk.first_index, chunk.states[:n],
+                                                  chunk.values[:n]))
+
+    def _record(self, messages: list[Serialized]) -> None:
         from gear_vib_node.recording.session import wanted
 
-        msgs = [absolute(m, self.namespace) for m in self._messages.chunk(chunk)]
+        msgs = [absolute(m, self.namespace) for m in messages]
         keep = self.params["record.topics"]
         self._recorder.write_batch([m for m in msgs if wanted(m.topic, keep)])
 

@@ -84,6 +84,7 @@ class StreamMessages:
         columns = self.sensors.names[1:] if self.sensors is not None else []
         rate = self.sensors.rate_hz if self.sensors is not None else self.fs
         self.view = ViewMessages(params, columns, start_ns, rate)
+        self.sensor_rows = 0  # the sensor's rows made so far
 
     def chunk(self, chunk: Chunk, wanted: Wanted = None) -> list[Serialized]:
         """Every sample stream of one chunk, its tachometer, the sensor samples it
@@ -112,6 +113,7 @@ class StreamMessages:
         rows = None
         if self.sensors is not None:
             rows = self.sensors.process(chunk.first_index, chunk.states, chunk.values).table
+            self.sensor_rows += rows.shape[0]
             # the first chunks of a run may not complete a sensor sample
             if rows.size and want("sensor"):
                 out.append(Serialized("sensor", MULTIARRAY_TYPE,
@@ -137,6 +139,25 @@ class StreamMessages:
             end = time_ns((chunk.first_index + len(chunk)) / self.fs, self.start_ns)
             out.append(Serialized("/clock", CLOCK_TYPE, encode_clock(end), end))
         return out
+
+    def lookahead(self, first_index: int, states: np.ndarray, values: np.ndarray,
+                  wanted: Wanted = None) -> list[Serialized]:
+        """The sensor's messages (and its waveforms and sound) of the samples completed by
+        the model rows after a run's last chunk (``first_index`` the first of them, with
+        its ``states`` and ``values``): the end of the sensor stream, nothing else."""
+        want = wanted or _every
+        if self.sensors is None:
+            return []
+        rows = self.sensors.process(first_index, states, values).table
+        self.sensor_rows += rows.shape[0]
+        if not rows.size:
+            return []
+        out = []
+        if want("sensor"):
+            out.append(Serialized("sensor", MULTIARRAY_TYPE,
+                                  array_bytes(self._sensor_spec, rows),
+                                  time_ns(float(rows[0, 0]), self.start_ns)))
+        return out + self.view.sensor_messages(rows, want)
 
 
 def _every(topic: str) -> bool:  # noqa: ARG001 - the Wanted of a caller that takes all

@@ -40,8 +40,11 @@ class Stream:
 
 
 def is_sensor(name: str) -> bool:
-    """Whether ``name`` is a sensor column (``sensor_pinion_bearing_y``), not ``sensor_t``."""
-    return name.startswith(SENSOR_PREFIX) and name != "sensor_t"
+    """Whether ``name`` is a sensor column (``sensor_pinion_bearing_y``): by the sensor
+    vocabulary, not the prefix alone (``sensor_t`` is its time, ``sensor_rate_hz`` its
+    rate)."""
+    column = name.removeprefix(SENSOR_PREFIX)
+    return name.startswith(SENSOR_PREFIX) and column != "t" and column in SENSOR
 
 
 def unit_of(name: str) -> str:
