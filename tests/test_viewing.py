@@ -53,7 +53,11 @@ def test_the_summary_is_the_statistics_of_its_chunks_samples(viewed):
     rec = load(viewed)
     chunk = 2560
     sensor = _messages(viewed, "/sensor")
-    assert rec.summary["t"].size == 6 == len(sensor)
+    # six chunks of 2560 model samples; the sensor's seventh message is the run's tail
+    # (its last 29 rows, the anti-alias filter's lookahead past the last chunk), which
+    # the chunks' summaries do not cover
+    assert rec.summary["t"].size == 6 and len(sensor) == 7
+    assert sensor[6].columns()["pinion_bearing_y"].size == 29
     assert list(rec.summary["rms"]) == summary_channels(["pinion_bearing_y",
                                                          "gear_bearing_y"])
     for k in range(6):
@@ -122,7 +126,7 @@ def test_an_independent_decoder_reads_the_raw_audio_from_its_schema(viewed):
     with open(viewed, "rb") as fh:
         reader = make_reader(fh, decoder_factories=[DecoderFactory()])
         msgs = [m for _, _, _, m in reader.iter_decoded_messages(topics=["/audio"])]
-    assert len(msgs) == 6
+    assert len(msgs) == 7  # a message per chunk, and the sensor's tail at the run's end
     assert msgs[0].format == "pcm-s16" and msgs[0].sample_rate == 25600
     assert msgs[0].number_of_channels == 1
     pcm = np.concatenate([np.frombuffer(bytes(m.data), "<i2") for m in msgs])
