@@ -29,8 +29,9 @@ gearbox diagnostics and prognostics"; Hanna et al. 2011 for the sideband energy 
   harmonics' first-order sidebands) and ``residual_signal`` (the TSA less the shaft orders
   and mesh harmonics only, the sidebands kept). The older ``residual`` is neither: it
   removes the mesh harmonics and their sidebands but keeps the shaft orders;
-- the indicators: ``fm0``, ``fm4``, ``m6a``, ``m8a``, ``na4``, ``energy_ratio``,
-  ``sideband_energy_ratio``; ``condition_indicators`` computes them all for one channel
+- the indicators: ``fm0``, ``fm4``, ``m6a``, ``m8a``, ``na4``, ``residual_kurtosis`` (the
+  kurtosis of the whole TSA's residual signal: NA4 without its running baseline),
+  ``energy_ratio``, ``sideband_energy_ratio``; ``condition_indicators`` computes them all for one channel
   and its shaft's angle, named and in the order of ``INDICATORS`` (unit, meaning).
 """
 
@@ -401,6 +402,7 @@ INDICATORS: dict[str, tuple[str, str]] = {
     "m8a": ("1", "normalised 8th moment of the difference signal (Martin; Gaussian 105)"),
     "na4": ("1", "kurtosis of the last record's residual over the records' mean variance "
                  "(Zakrajsek)"),
+    "residual_kurtosis": ("1", "kurtosis of the TSA's residual signal (Gaussian 3)"),
     "energy_ratio": ("1", "RMS of the difference signal / RMS of the regular signal"),
     "sideband_energy_ratio": ("1", "sum of the sidebands z +- 1..6 / the mesh amplitude "
                                    "(Hanna et al.)"),
@@ -416,9 +418,9 @@ def condition_indicators(x: np.ndarray, angle: np.ndarray, mesh_order: int, reco
     """Every indicator of ``INDICATORS``, in its order, for the signal ``x`` and the
     unwrapped angle (rad) of the shaft that carries the gear of ``mesh_order`` teeth.
 
-    rms, peak, crest_factor, kurtosis and skewness are of the raw ``x``; fm0, fm4, m6a, m8a
-    and energy_ratio of the TSA over all complete revolutions (``per_rev`` points, see
-    ``revolutions``); sideband_energy_ratio from the order spectrum; na4 that of the last
+    rms, peak, crest_factor, kurtosis and skewness are of the raw ``x``; fm0, fm4, m6a, m8a,
+    energy_ratio and residual_kurtosis of the TSA over all complete revolutions (``per_rev``
+    points, see ``revolutions``); sideband_energy_ratio from the order spectrum; na4 that of the last
     of ``records`` consecutive equal groups of revolutions (the latest ones, so that the
     last record ends with the signal), each group its own TSA and ``residual_signal``;
     revolutions the count of complete revolutions. Raises ValueError for less than
@@ -440,6 +442,7 @@ def condition_indicators(x: np.ndarray, angle: np.ndarray, mesh_order: int, reco
         "kurtosis": kurtosis(x), "skewness": skewness(x),
         "fm0": fm0(tsa, mesh_order), "fm4": fm4(d), "m6a": m6a(d), "m8a": m8a(d),
         "na4": float(na4([residual_signal(t, mesh_order) for t in latest])[-1]),
+        "residual_kurtosis": kurtosis(residual_signal(tsa, mesh_order)),
         "energy_ratio": energy_ratio(tsa, mesh_order),
         "sideband_energy_ratio": sideband_energy_ratio(x, angle, mesh_order,
                                                        per_rev=per_rev),
