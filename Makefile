@@ -9,7 +9,7 @@ NETNS   := unshare -n env ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST sh -c
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 .PHONY: run test test-inner lint bench soak samples reproduce faults crack-models bearings diagnostics \
-	bearing-diagnostics layouts clean
+	bearing-diagnostics pod layouts clean
 
 # numba's on-disk cache tracks each kernel's own file, not the compilation policy in
 # jit.py: a policy change clears the cache
@@ -103,6 +103,14 @@ diagnostics: $(KSTAMP)
 bearing-diagnostics: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.studies.bearing_diagnostics --data out/bearing_diagnostics \
 		--out docs/figures/bearing_diagnostics --doc docs/DIAGNOSTICS.md
+
+# docs/DIAGNOSTICS.md, Probability of detection: a50, a90 and a90/95 of FM4, NA4, the TSA
+# residual's kurtosis and SER for each crack model (MIL-HDBK-1823A hit/miss; about 6
+# minutes on 2 cores: 1216 members; the dataset goes to out/pod). Not part of `make
+# diagnostics`, which stays at about 2 minutes: run both to regenerate the whole page
+pod: $(KSTAMP)
+	$(BIN)/python -m gear_vib_node.studies.pod --data out/pod --out docs/figures/pod \
+		--doc docs/DIAGNOSTICS.md
 
 # layouts/: the Foxglove and PlotJuggler layouts, generated from msgs_doc
 layouts: $(KSTAMP)

@@ -26,6 +26,7 @@ from gear_vib_node.cli import (
     export,
     figures,
     params,
+    pod,
     recordings,
     ros,
     simulate,
@@ -34,7 +35,7 @@ from gear_vib_node.cli.options import EXIT_USAGE
 from gear_vib_node.errors import UserError
 from gear_vib_node.host.extras import missing_extra
 
-VERB_MODULES = (simulate, ros, recordings, batch, export, figures, params, bearings)
+VERB_MODULES = (simulate, ros, recordings, batch, pod, export, figures, params, bearings)
 VERBS: dict[str, Callable[[argparse.Namespace], int]] = {
     name: command for module in VERB_MODULES for name, command in module.VERBS.items()}
 COMMANDS = tuple(VERBS)

@@ -31,8 +31,9 @@ gearbox diagnostics and prognostics"; Hanna et al. 2011 for the sideband energy 
   removes the mesh harmonics and their sidebands but keeps the shaft orders;
 - the indicators: ``fm0``, ``fm4``, ``m6a``, ``m8a``, ``na4``, ``residual_kurtosis`` (the
   kurtosis of the whole TSA's residual signal: NA4 without its running baseline),
-  ``energy_ratio``, ``sideband_energy_ratio``; ``condition_indicators`` computes them all for one channel
-  and its shaft's angle, named and in the order of ``INDICATORS`` (unit, meaning).
+  ``energy_ratio``, ``sideband_energy_ratio``; ``condition_indicators`` computes them all
+  for one channel and its shaft's angle, named and in the order of ``INDICATORS`` (unit,
+  meaning).
 """
 
 from __future__ import annotations
@@ -420,9 +421,9 @@ def condition_indicators(x: np.ndarray, angle: np.ndarray, mesh_order: int, reco
 
     rms, peak, crest_factor, kurtosis and skewness are of the raw ``x``; fm0, fm4, m6a, m8a,
     energy_ratio and residual_kurtosis of the TSA over all complete revolutions (``per_rev``
-    points, see ``revolutions``); sideband_energy_ratio from the order spectrum; na4 that of the last
-    of ``records`` consecutive equal groups of revolutions (the latest ones, so that the
-    last record ends with the signal), each group its own TSA and ``residual_signal``;
+    points, see ``revolutions``); sideband_energy_ratio from the order spectrum; na4 that
+    of the last of ``records`` consecutive equal groups of revolutions (the latest ones, so
+    that the last record ends with the signal), each group its own TSA and ``residual_signal``;
     revolutions the count of complete revolutions. Raises ValueError for less than
     ``records`` complete revolutions (at least one)."""
     x = _values(x)
