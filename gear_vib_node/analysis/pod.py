@@ -39,8 +39,8 @@ SEARCH_DECADES = 3.0  # a90/95 is searched up to 10^3 x a90 (beyond: "not reache
 
 class DegenerateError(ValueError):
     """Hit/miss data without a maximum-likelihood logistic fit; ``kind`` is one of
-    all_hits, all_misses, separated, and the message says what the data shows instead of
-    a number; ``short`` says it in a table's cell."""
+    all_hits, all_misses, separated, not_rising, and the message says what the data shows
+    instead of a number; ``short`` says it in a table's cell."""
 
     def __init__(self, kind: str, message: str, short: str):
         super().__init__(message)
@@ -121,8 +121,8 @@ def _checked(sizes: np.ndarray, hits: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 def check_degenerate(sizes: np.ndarray, hits: np.ndarray) -> None:
-    """Raise ``DegenerateError`` for all hits, all misses or separated data (sizes in their
-    unit, hits 0/1); return quietly when a maximum-likelihood fit exists."""
+    """Raise ``DegenerateError`` for all hits, all misses or separated data, either way
+    (sizes in their unit, hits 0/1); return quietly when a maximum-likelihood fit exists."""
     a, y = _checked(sizes, hits)
     lo, hi = float(a.min()), float(a.max())
     if y.all():
@@ -131,6 +131,11 @@ def check_degenerate(sizes: np.ndarray, hits: np.ndarray) -> None:
     if not y.any():
         raise DegenerateError("all_misses", f"no flaw found: POD not reached up to the largest "
                          f"size {hi:g}", f"not reached (> {hi:g})")
+    largest_hit, smallest_miss = float(a[y == 1].max()), float(a[y == 0].min())
+    if largest_hit <= smallest_miss:  # separated the wrong way: larger flaws missed
+        raise DegenerateError("not_rising", f"POD falls with size: every hit at or below "
+                              f"{largest_hit:g}, every miss at or above {smallest_miss:g}",
+                              "not rising")
     largest_miss, smallest_hit = float(a[y == 0].max()), float(a[y == 1].min())
     if largest_miss <= smallest_hit:  # complete (<) or quasi-complete (=) separation
         raise DegenerateError("separated", f"separated: every miss at or below {largest_miss:g}, "
@@ -162,7 +167,11 @@ def fit_hit_miss(sizes: np.ndarray, hits: np.ndarray, max_iter: int = 100,
         it += 1
         p = expit(x @ b)
         info = x.T @ (x * (p * (1.0 - p))[:, None])
-        step = np.linalg.solve(info, x.T @ (y - p))
+        try:
+            step = np.linalg.solve(info, x.T @ (y - p))
+        except np.linalg.LinAlgError as exc:  # the weights vanished: a diverging fit
+            raise DegenerateError("separated", "the fit diverged (nearly separated data); "
+                                  "no POD curve", "no fit") from exc
         for _ in range(40):  # halve a step that lowers the likelihood
             trial = _log_likelihood(b + step, x, y)
             if trial >= ll - 1e-12:

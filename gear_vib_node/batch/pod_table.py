@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from gear_vib_node.analysis.pod import summary, threshold
+from gear_vib_node.analysis.pod import fit_of, summary, threshold
 from gear_vib_node.errors import UserError
 
 
@@ -125,10 +125,24 @@ def pod_of(rows: list[dict[str, str]], size: str, indicators: Sequence[str],
         for g in flawed_groups:
             mine = (labels == g) & ~healthy
             entry["groups"][str(g)] = summary(a[mine], hit[mine].astype(float))
+        entry["curves"] = {g: curve(s, a[~healthy]) for g, s in entry["groups"].items()}
         out["indicators"][name] = entry
     out["sizes"] = a.tolist()
     out["labels"] = labels.tolist()
     return out
+
+
+def curve(result: dict[str, Any], sizes: np.ndarray, points: int = 200
+          ) -> dict[str, list[float]] | None:
+    """The fitted POD and its 95 % lower bound on a log grid from the smallest size / 1.5
+    to the largest x 1.5 (for a plot); None for a group without a fit."""
+    fit = fit_of(result)
+    if fit is None:
+        return None
+    grid = np.exp(np.linspace(math.log(sizes.min() / 1.5), math.log(sizes.max() * 1.5),
+                              points))
+    return {"a": grid.tolist(), "pod": fit.pod(grid).tolist(),
+            "lower": fit.pod_lower(grid).tolist()}
 
 
 def table_lines(result: dict[str, Any], unit: str = "") -> list[str]:
@@ -153,6 +167,7 @@ def _num(v: float) -> str:
 def compact(result: dict[str, Any]) -> dict[str, Any]:
     """``result`` without the per-row values and hits (for a JSON table)."""
     out = {k: v for k, v in result.items() if k not in ("sizes", "labels")}
-    out["indicators"] = {n: {k: v for k, v in e.items() if k not in ("values", "hit")}
+    out["indicators"] = {n: {k: v for k, v in e.items()
+                             if k not in ("values", "hit", "curves")}
                          for n, e in result["indicators"].items()}
     return out

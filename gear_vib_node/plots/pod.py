@@ -10,7 +10,6 @@ from typing import Any
 
 import numpy as np
 
-from gear_vib_node.analysis.pod import fit_of
 from gear_vib_node.plots.style import new_figure, save_figure
 
 
@@ -21,21 +20,18 @@ def _panel(ax, result: dict[str, Any], name: str, size_label: str) -> None:
     a = np.array(result["sizes"])
     labels = np.array(result["labels"], dtype=object)
     hit = np.array(entry["hit"])
-    lo, hi = a[a > 0].min(), a[a > 0].max()
-    grid = np.exp(np.linspace(math.log(lo / 1.5), math.log(hi * 1.5), 200))
     for i, (g, s) in enumerate(entry["groups"].items()):
         colour = f"C{i}"
         mine = (labels == g) & (a > 0)
         sizes = sorted(set(a[mine].tolist()))
         frac = [float(hit[mine & (a == d)].mean()) for d in sizes]
         ax.plot(sizes, frac, "o", color=colour, ms=4, alpha=0.7)
-        fit = fit_of(s)
-        label = f"{g}: a90 {s['text']['a90']}"
-        if fit is None:
+        c = entry["curves"][g]
+        if c is None:  # degenerate: the markers and what the data shows instead
             ax.plot([], [], color=colour, label=f"{g}: {s['text']['a90']}")
             continue
-        ax.plot(grid, fit.pod(grid), color=colour, lw=1.4, label=label)
-        ax.plot(grid, fit.pod_lower(grid), color=colour, lw=0.9, ls="--")
+        ax.plot(c["a"], c["pod"], color=colour, lw=1.4, label=f"{g}: a90 {s['text']['a90']}")
+        ax.plot(c["a"], c["lower"], color=colour, lw=0.9, ls="--")
     ax.axhline(0.9, color="k", lw=0.5, ls=":")
     ax.set_xscale("log")
     ax.set_ylim(-0.03, 1.03)

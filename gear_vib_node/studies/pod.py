@@ -3,12 +3,12 @@ model, in docs/DIAGNOSTICS.md (MIL-HDBK-1823A hit/miss analysis).
 
 1. Makes the dataset of ``datasets/pod.yaml`` on 2 workers (timed): healthy pinions and
    a root crack at six depths (0.25-3 mm) for each of the three crack models, at two
-   speeds, two loads and 16 seeds, through the noisy sensor chain;
+   speeds, two loads and 12 seeds, through the noisy sensor chain;
 2. computes the indicators of the pinion bearing's accelerometer on the pinion's
    revolutions, the angle from the keyphasor (``features.write_features``);
 3. per indicator (FM4, NA4, the TSA residual's kurtosis, SER): each value over the
    median of the healthy members at its speed and load (a monitoring baseline per
-   operating point), the threshold at the 95th percentile of all 64 healthy members so
+   operating point), the threshold at the 95th percentile of all 48 healthy members so
    taken (5 % false alarms), a hit a cracked member above it; per crack model, the
    logistic fit of hit/miss against ln depth with a50, a90 and a90/95
    (batch/pod_table.py, analysis/pod.py): what ``gear-vib pod`` prints for COMMAND.
