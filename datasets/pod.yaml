@@ -35,7 +35,7 @@ cases:
 factors:
   operating.speed_rpm: [1200, 1800]
   operating.pinion_torque: [50, 150]
-replicates: {count: 16, first_seed: 0}   # 64 healthy members set the thresholds
+replicates: {count: 12, first_seed: 0}   # 48 healthy members set the thresholds
 duration_s: 2.0
 transient_s: 0.2
 topics: [sensor, tacho_pulses]
