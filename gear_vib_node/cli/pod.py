@@ -63,11 +63,12 @@ def build(sub) -> None:
     p.add_argument("features", help="a features CSV of gear-vib indicators (healthy rows: "
                    "size 0)")
     p.add_argument("--size", required=True, metavar="KEY",
-                   help="the column of the flaw's size, e.g. crack_depth_mm")
+                   help="the column of the flaw's size (0 = healthy), e.g. a fault's depth "
+                        "in mm (docs/DIAGNOSTICS.md)")
     p.add_argument("--indicators", required=True, metavar="A,B",
                    help="indicator columns, comma-separated, e.g. fm4,na4")
-    p.add_argument("--by", metavar="KEY", help="one curve per value of this column (e.g. "
-                   "fault.crack_model); the healthy rows are shared by every group")
+    p.add_argument("--by", metavar="KEY", help="one curve per value of this column (e.g. a "
+                   "fault's model); the healthy rows are shared by every group")
     p.add_argument("--baseline", metavar="A,B", help="columns whose healthy rows set a "
                    "baseline of their own (e.g. speed_rpm,pinion_torque): each value over "
                    "its group's healthy median, the threshold then pooled")
