@@ -105,7 +105,7 @@ bearing-diagnostics: $(KSTAMP)
 		--out docs/figures/bearing_diagnostics --doc docs/DIAGNOSTICS.md
 
 # docs/DIAGNOSTICS.md, Probability of detection: a50, a90 and a90/95 of FM4, NA4, the TSA
-# residual's kurtosis and SER for each crack model (MIL-HDBK-1823A hit/miss; about 6
+# residual's kurtosis and SER for each crack model (MIL-HDBK-1823A hit/miss; about 7
 # minutes on 2 cores: 1216 members; the dataset goes to out/pod). Not part of `make
 # diagnostics`, which stays at about 2 minutes: run both to regenerate the whole page
 pod: $(KSTAMP)

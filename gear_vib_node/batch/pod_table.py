@@ -145,6 +145,22 @@ def curve(result: dict[str, Any], sizes: np.ndarray, points: int = 200
             "lower": fit.pod_lower(grid).tolist()}
 
 
+def hit_counts(result: dict[str, Any], keys: Sequence[str]) -> dict[str, Any]:
+    """Per indicator, per value of ``keys`` (one per row: e.g. its group or operating
+    point) and per flaw size: [hits, rows] of the flawed rows; what a fitted curve
+    smooths over (a ceiling at one operating point shows here)."""
+    a = np.array(result["sizes"])
+    k = np.array(list(keys), dtype=object)
+    sizes = sorted(set(a[a > 0].tolist()))
+    out: dict[str, Any] = {}
+    for name, e in result["indicators"].items():
+        hit = np.array(e["hit"])
+        out[name] = {str(g): {f"{d:g}": [int(hit[(k == g) & (a == d)].sum()),
+                                         int(np.sum((k == g) & (a == d)))] for d in sizes}
+                     for g in dict.fromkeys(k[a > 0].tolist())}
+    return out
+
+
 def table_lines(result: dict[str, Any], unit: str = "") -> list[str]:
     """The markdown table of ``pod_of``'s result: one line per indicator and group."""
     u = f" ({unit})" if unit else ""

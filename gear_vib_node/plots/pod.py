@@ -34,6 +34,10 @@ def _panel(ax, result: dict[str, Any], name: str, size_label: str) -> None:
         ax.plot(c["a"], c["lower"], color=colour, lw=0.9, ls="--")
     ax.axhline(0.9, color="k", lw=0.5, ls=":")
     ax.set_xscale("log")
+    # the depths themselves as ticks: the log axis's own labels crowd on a short range
+    flawed = sorted(set(a[a > 0].tolist()))
+    ax.set_xticks(flawed, [f"{d:g}" for d in flawed])
+    ax.minorticks_off()
     ax.set_ylim(-0.03, 1.03)
     ax.set_xlabel(size_label)
     ax.set_ylabel("probability of detection")

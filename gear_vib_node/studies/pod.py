@@ -30,7 +30,13 @@ from typing import Any
 from gear_vib_node.batch.dataset import print_progress, read_manifest, run_dataset
 from gear_vib_node.batch.dataset_spec import DatasetSpec
 from gear_vib_node.batch.features import read_features, write_features
-from gear_vib_node.batch.pod_table import compact, pod_of, select_signal, table_lines
+from gear_vib_node.batch.pod_table import (
+    compact,
+    hit_counts,
+    pod_of,
+    select_signal,
+    table_lines,
+)
 from gear_vib_node.pages.markers import say, write_between
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -99,7 +105,27 @@ def table(results: dict[str, Any]) -> str:
                              f"{s['b1']:.2f} +- {s['se_b1']:.2f} | {s['status']} |")
             else:
                 lines.append(f"| {name} | {g} | - | - | {s['message']} |")
+    for what, title in (("model", f"per crack model, over the {len(ds['points'])} "
+                                  "operating points"),
+                        ("point", "per operating point (speed rpm / load N*m), the "
+                                  f"{len(models)} models together")):
+        lines += ["", f"Hits at each depth, {title} (hits / cracked members):", ""]
+        lines += _counts_lines(results["hits"][what], what)
     return "\n".join(lines)
+
+
+def _counts_lines(counts: dict[str, Any], what: str) -> list[str]:
+    """A markdown table of ``hit_counts``: a row per indicator and key, a column per
+    depth."""
+    first = next(iter(counts.values()))
+    depths = list(next(iter(first.values())))
+    lines = [f"| indicator | {what} | " + " | ".join(f"{d} mm" for d in depths) + " |",
+             "|---|---|" + "---|" * len(depths)]
+    for name, per in counts.items():
+        for key, at in per.items():
+            lines.append(f"| {name} | {key} | " + " | ".join(f"{h}/{n}" for h, n in
+                                                           at.values()) + " |")
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -136,6 +162,8 @@ def main(argv: list[str] | None = None) -> int:
              "of a root crack, pinion bearing's accelerometer, 5 % false alarms (dashed: "
              "95 % lower bound)")
     results["pod"] = compact(pod)
+    points = [f"{float(r['speed_rpm']):g}/{float(r['pinion_torque']):g}" for r in rows]
+    results["hits"] = {"model": hit_counts(pod, pod["labels"]), "point": hit_counts(pod, points)}
     results["wall_s"] = round(time.monotonic() - start, 1)
     (out / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False))
     write_between(Path(args.doc), PAGE, table(results))
