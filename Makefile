@@ -105,8 +105,8 @@ bearing-diagnostics: $(KSTAMP)
 		--out docs/figures/bearing_diagnostics --doc docs/DIAGNOSTICS.md
 
 # docs/DIAGNOSTICS.md, Probability of detection: a50, a90 and a90/95 of FM4, NA4, the TSA
-# residual's kurtosis and SER for each crack model (MIL-HDBK-1823A hit/miss; about 7
-# minutes on 2 cores: 1216 members; the dataset goes to out/pod). Not part of `make
+# residual's kurtosis and SER for each crack model (MIL-HDBK-1823A hit/miss; about 8
+# minutes on 2 cores: 912 members; the dataset goes to out/pod). Not part of `make
 # diagnostics`, which stays at about 2 minutes: run both to regenerate the whole page
 pod: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.studies.pod --data out/pod --out docs/figures/pod \
