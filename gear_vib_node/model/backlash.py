@@ -28,6 +28,7 @@ import math
 import numpy as np
 
 from gear_vib_node.jit import kernel
+from gear_vib_node.model import libm
 
 
 def fractal_waves(
@@ -55,7 +56,7 @@ def mean_abs_sum(counts: np.ndarray, amps: np.ndarray, samples: int = 0) -> floa
     """
     samples = samples or int(64 * counts.max()) + 1024
     phi = (np.arange(samples) + 0.5) / samples
-    s = np.sin(2.0 * np.pi * np.outer(phi, counts)) @ amps
+    s = libm.sin(2.0 * np.pi * np.outer(phi, counts)) @ amps
     return float(np.mean(np.abs(s)))
 
 
@@ -70,7 +71,7 @@ def fractal_table(counts: np.ndarray, amps: np.ndarray) -> np.ndarray:
     n = 1 << max(4, math.ceil(math.log2(TABLE_PER_WAVE * max(float(counts.max()), 1.0))))
     w = 2.0 * np.pi * counts
     arg = np.outer(np.arange(n + 1) / n, w)
-    sin, cos = np.sin(arg), np.cos(arg)
+    sin, cos = libm.sin(arg), libm.cos(arg)
     return np.ascontiguousarray(np.vstack([sin @ amps, cos @ (amps * w),
                                            -(sin @ (amps * w * w))]))
 

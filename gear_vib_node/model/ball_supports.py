@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from gear_vib_node.model import faults
+from gear_vib_node.model import faults, libm
 from gear_vib_node.model.bearing import BALL, INNER, OUTER, stiffness_at
 from gear_vib_node.model.bearing_geometry import BallBearing
 from gear_vib_node.model.bearing_table import TABLE, bearing_of
@@ -88,8 +88,8 @@ def _geometry(row: np.ndarray, bearing: BallBearing, clearance_m: float) -> None
     row[B.PITCH] = 2 * np.pi / z
     row[B.INV_PITCH] = z / (2 * np.pi)
     angles = 2 * np.pi * np.arange(z) / z
-    row[B_TABLE:B_TABLE + z] = np.cos(angles)
-    row[B_TABLE + MAX_BALLS:B_TABLE + MAX_BALLS + z] = np.sin(angles)
+    row[B_TABLE:B_TABLE + z] = libm.cos(angles)
+    row[B_TABLE + MAX_BALLS:B_TABLE + MAX_BALLS + z] = libm.sin(angles)
     row[B.RO], row[B.RI] = bearing.race_radii()
     row[B.RXO], row[B.RXI] = bearing.relative_radii()
     row[B.RB] = 0.5e-3 * bearing.ball_mm

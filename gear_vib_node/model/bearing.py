@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from gear_vib_node.jit import kernel
+from gear_vib_node.model import libm
 from gear_vib_node.model.hashed_normal import normal_at
 from gear_vib_node.model.randomness import CAGE_SLIP
 from gear_vib_node.model.slots import B_TABLE, HOUSING, J_POS, J_VEL, LAG, MAX_BALLS, B
@@ -248,9 +249,9 @@ def _balls_force(u: np.ndarray, cage: float, row: np.ndarray) -> np.ndarray:
     compile the kernel once more, 10-20 s of a cold start)."""
     z = int(row[B.Z])
     a = cage + TWO_PI * np.arange(z) / z
-    e = np.stack([np.cos(a), np.sin(a)])
+    e = np.stack([libm.cos(a), libm.sin(a)])
     delta = np.clip(u @ e - row[B.CR], 0.0, None)
-    return -(e * (row[B.KC] * delta**1.5)).sum(axis=1)
+    return -(e * (row[B.KC] * libm.power(delta, 1.5))).sum(axis=1)
 
 
 def _stiffness(u: np.ndarray, cage: float, row: np.ndarray) -> np.ndarray:

@@ -24,7 +24,9 @@ crosses the centreline, S_f = 2 r_f theta_f the tooth's thickness at the root ci
 theta_f the half angle at which the generated fillet meets the root circle) and L*, M*,
 P*, Q* Sainsot's fits in h_f = r_f / r_bore and theta_f (rad). Bending, shear and axial
 compression use plane stress (plain E); only Hertz (``hertz_stiffness``) has 1 - nu^2.
-Numerics only, numpy: called once per parameter set to tabulate.
+Numerics only, numpy, with the transcendental functions from the C library
+(`model/libm.py`, the same bits on every processor): called once per parameter set to
+tabulate.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+
+from gear_vib_node.model import libm
 
 # Sainsot et al. (2004), Table 1: X*(h_f, theta_f) = A/theta_f^2 + B h_f^2 + C h_f/theta_f
 # + D/theta_f + E h_f + F, theta_f in rad
@@ -50,7 +54,7 @@ INVOLUTE_POINTS = 400
 
 def involute(a: np.ndarray | float):
     """inv(a) = tan(a) - a (rad)."""
-    return np.tan(a) - a
+    return libm.tan(a) - a
 
 
 def sainsot(name: str, h_f: float, theta_f: float) -> float:
@@ -97,7 +101,7 @@ class ToothGeometry:
 
     def half_angle(self, radius: np.ndarray | float):
         """Half tooth thickness angle (rad) of the involute at ``radius`` (>= rb)."""
-        a_r = np.arccos(np.minimum(self.rb / np.asarray(radius, float), 1.0))
+        a_r = libm.arccos(np.minimum(self.rb / np.asarray(radius, float), 1.0))
         return math.pi / (2 * self.z) + involute(self.alpha) - involute(a_r)
 
     # ---- the generated fillet ------------------------------------------------------
@@ -127,15 +131,16 @@ class ToothGeometry:
             phi = np.linspace((u_c + v_c / math.tan(self.alpha)) / r, u_c / r, n)
         cx, cy = u_c - r * phi, r + v_c  # centre in the fixed frame
         dx, dy = -cx, r - cy  # towards the pitch point (0, r)
-        norm = np.hypot(dx, dy)
+        norm = libm.hypot(dx, dy)
         px = cx - self.rho * dx / norm
         py = cy - self.rho * dy / norm
         # into the gear's frame (undo its rotation by phi), the tooth space's middle on +y
-        gx = px * np.cos(phi) + py * np.sin(phi)
-        gy = -px * np.sin(phi) + py * np.cos(phi)
-        radius = np.hypot(gx, gy)
+        cos_phi, sin_phi = libm.cos(phi), libm.sin(phi)
+        gx = px * cos_phi + py * sin_phi
+        gy = -px * sin_phi + py * cos_phi
+        radius = libm.hypot(gx, gy)
         # angle from the middle of the tooth, whose centreline is half a pitch from the space
-        theta = math.pi / self.z - np.arctan2(gx, gy)
+        theta = math.pi / self.z - libm.arctan2(gx, gy)
         return radius, theta
 
     @cached_property
@@ -155,10 +160,10 @@ class ToothGeometry:
         """(y, h): heights along the centreline (m, from the gear centre, ascending) and
         half thicknesses (m) from the root section to the tip: fillet, then involute."""
         radius, theta = self.fillet()
-        y_f, h_f = radius * np.cos(theta), radius * np.sin(theta)
+        y_f, h_f = radius * libm.cos(theta), radius * libm.sin(theta)
         r_inv = np.linspace(self.form_radius, self.ra, INVOLUTE_POINTS)
         psi = self.half_angle(r_inv)
-        y_i, h_i = r_inv * np.cos(psi), r_inv * np.sin(psi)
+        y_i, h_i = r_inv * libm.cos(psi), r_inv * libm.sin(psi)
         y = np.concatenate([y_f[::-1], y_i[1:]])
         h = np.concatenate([h_f[::-1], h_i[1:]])
         order = np.argsort(y, kind="stable")
@@ -175,8 +180,8 @@ def contact_point(geo: ToothGeometry, roll: np.ndarray) -> tuple[np.ndarray, ...
     point): contact radius, height y_c, half thickness h_c and load angle alpha1."""
     radius = np.sqrt(geo.rb**2 + np.asarray(roll, float) ** 2)
     psi = geo.half_angle(radius)
-    a_c = np.arccos(np.minimum(geo.rb / radius, 1.0))
-    return radius, radius * np.cos(psi), radius * np.sin(psi), a_c - psi
+    a_c = libm.arccos(np.minimum(geo.rb / radius, 1.0))
+    return radius, radius * libm.cos(psi), radius * libm.sin(psi), a_c - psi
 
 
 @dataclass(frozen=True)
@@ -231,7 +236,7 @@ def beam_compliance(y: np.ndarray, h: np.ndarray, y0: float, y_c, h_c, a1, young
         ys = np.append(y[sel], y_c[i])
         hs = np.append(h[sel], h_c[i])
         area = 2.0 * hs
-        inertia = (2.0 * hs) ** 3 / 12.0
+        inertia = libm.power(2.0 * hs, 3.0) / 12.0
         ca, sa = math.cos(a1[i]), math.sin(a1[i])
         arm = (y_c[i] - ys) * ca - h_c[i] * sa
         bend[i] = np.trapezoid(arm**2 / (youngs * inertia), ys)
@@ -248,10 +253,11 @@ def foundation_compliance(geo: ToothGeometry, y_c, h_c, a1, youngs: float) -> np
     theta_f = geo.root_half_angle
     h_f = geo.rf / geo.r_bore
     s_f = 2.0 * geo.rf * theta_f
-    u_f = y_c - h_c * np.tan(a1) - geo.rf
+    tan_a1 = libm.tan(a1)
+    u_f = y_c - h_c * tan_a1 - geo.rf
     ratio = u_f / s_f
     L, M, P, Q = (sainsot(k, h_f, theta_f) for k in "LMPQ")
-    return np.cos(a1) ** 2 / youngs * (L * ratio**2 + M * ratio + P * (1 + Q * np.tan(a1) ** 2))
+    return libm.cos(a1) ** 2 / youngs * (L * ratio**2 + M * ratio + P * (1 + Q * tan_a1**2))
 
 
 def hertz_stiffness(width: float, youngs: tuple[float, float], poisson: tuple[float, float]

@@ -9,6 +9,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from gear_vib_node.errors import ParamError
+from gear_vib_node.model import libm
 from gear_vib_node.model.damage import Flank, ToothChange, slice_centres
 from gear_vib_node.model.faults.kind import FaultKind, Values, check_tooth, location_keys
 from gear_vib_node.model.tooth import ToothGeometry
@@ -66,8 +67,8 @@ def crack_start(geo: ToothGeometry) -> tuple[float, float]:
     """(h, y) of the crack's root: the point of the fillet where its tangent makes 30 deg
     with the centreline, the critical section of the root stress (ISO 6336-3)."""
     radius, theta = geo.fillet()
-    h, y = radius * np.sin(theta), radius * np.cos(theta)
-    slope = np.arctan2(np.abs(np.gradient(h)), np.abs(np.gradient(y)))  # from the centreline
+    h, y = radius * libm.sin(theta), radius * libm.cos(theta)
+    slope = libm.arctan2(np.abs(np.gradient(h)), np.abs(np.gradient(y)))  # from the centreline
     i = int(np.argmin(np.abs(slope - CRACK_START_TANGENT)))
     return float(h[i]), float(y[i])
 
@@ -135,7 +136,7 @@ def beam_root(geo: ToothGeometry) -> tuple[float, float]:
     where their tooth's beam begins, at the base circle (Tian's beam is the involute from
     it), or at the root circle where that lies higher."""
     y, h = geo.profile
-    radius = np.hypot(y, h)
+    radius = libm.hypot(y, h)
     r0 = max(geo.rb, geo.rf)
     y0 = float(np.interp(r0, radius, y)) if radius[0] < r0 else float(y[0])
     return float(np.interp(y0, y, h)), y0
