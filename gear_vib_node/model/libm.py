@@ -1,5 +1,5 @@
 """Elementwise maths of float64 arrays through the C library: the same bits on every
-x86-64 processor.
+x86-64 processor with AVX2, with or without AVX-512.
 
 numpy sends sin, cos, tan, arccos, arctan2 and power of float64 arrays to Intel's SVML
 where the processor has AVX-512 (its X86_V4 dispatch), and to the C library's scalar
@@ -11,7 +11,8 @@ dataset made on two machines was not the same dataset.
 These kernels take the C library's scalar functions point by point on any processor
 (numba calls libm's ``sin`` and the others even when it compiles for AVX-512, and links
 no vector maths library): on a processor without AVX-512 the very values numpy gives
-(tests/test_libm.py). The tabulating code of the model (the tooth, its faults, the
+(tests/test_libm.py). (Friction's vector logarithm, `model/vector_math.py`, needs AVX2:
+without it the kernels take the scalar one, which rounds differently.) The tabulating code of the model (the tooth, its faults, the
 fractal table, the bearing's ball angles) calls these instead of numpy's ufuncs; the
 kernels call ``math`` themselves, which is the same library.
 """
