@@ -12,9 +12,10 @@ These kernels take the C library's scalar functions point by point on any proces
 (numba calls libm's ``sin`` and the others even when it compiles for AVX-512, and links
 no vector maths library): on a processor without AVX-512 the very values numpy gives
 (tests/test_libm.py). (Friction's vector logarithm, `model/vector_math.py`, needs AVX2:
-without it the kernels take the scalar one, which rounds differently.) The tabulating code of the model (the tooth, its faults, the
-fractal table, the bearing's ball angles) calls these instead of numpy's ufuncs; the
-kernels call ``math`` themselves, which is the same library.
+without it the kernels take the scalar one, which rounds differently.) The tabulating
+code of the model (the tooth, its faults, the fractal table, the bearing's ball angles)
+calls these instead of numpy's ufuncs; the kernels call ``math`` themselves, which is the
+same library.
 """
 
 from __future__ import annotations
