@@ -90,16 +90,16 @@ def test_kernels_call_the_scalar_c_library_when_compiled_for_avx512(tmp_path):
     code = textwrap.dedent("""
         import re
         import numba as nb
-        from gear_vib_node.model import libm
+        from gear_vib_node.model import libm_kernels as k
         f1 = nb.float64[::1]
         calls = set()
-        for k, sig in [(libm._sin, (f1, f1)), (libm._cos, (f1, f1)), (libm._tan, (f1, f1)),
-                       (libm._arccos, (f1, f1)), (libm._arctan2, (f1, f1, f1)),
-                       (libm._hypot, (f1, f1, f1)), (libm._power, (f1, f1, f1))]:
-            k.compile(sig)
-            asm = k.inspect_asm(sig)
+        for fn, sig in [(k.sin, (f1, f1)), (k.cos, (f1, f1)), (k.tan, (f1, f1)),
+                       (k.arccos, (f1, f1)), (k.arctan2, (f1, f1, f1)),
+                       (k.hypot, (f1, f1, f1)), (k.power, (f1, f1, f1))]:
+            fn.compile(sig)
+            asm = fn.inspect_asm(sig)
             calls |= set(re.findall(r"movabsq\\s+\\$([A-Za-z_][\\w.]*)", asm))
-            assert "svml" not in asm.lower(), k
+            assert "svml" not in asm.lower(), fn
         print(" ".join(sorted(calls)))
     """)
     env = dict(os.environ, NUMBA_CPU_NAME="skylake-avx512", NUMBA_CACHE_DIR=str(tmp_path))

@@ -8,65 +8,29 @@ built from these functions, so a cracked or worn pair's stiffness moved in the 1
 between an AVX-512 machine and an AVX2 one, and with it every sample of the run: a
 dataset made on two machines was not the same dataset.
 
-These kernels take the C library's scalar functions point by point on any processor
-(numba calls libm's ``sin`` and the others even when it compiles for AVX-512, and links
-no vector maths library): on a processor without AVX-512 the very values numpy gives
-(tests/test_libm.py). (Friction's vector logarithm, `model/vector_math.py`, needs AVX2:
-without it the kernels take the scalar one, which rounds differently.) The tabulating
-code of the model (the tooth, its faults, the fractal table, the bearing's ball angles)
-calls these instead of numpy's ufuncs; the kernels call ``math`` themselves, which is the
-same library.
+The loops (`model/libm_kernels.py`) take the C library's scalar functions point by point
+on any processor (numba calls libm's ``sin`` and the others even when it compiles for
+AVX-512, and links no vector maths library): on a processor without AVX-512 the very
+values numpy gives (tests/test_libm.py). (Friction's vector logarithm,
+`model/vector_math.py`, needs AVX2: without it the kernels take the scalar one, which
+rounds differently.) The tabulating code of the model (the tooth, its faults, the fractal
+table, the bearing's ball angles) calls these instead of numpy's ufuncs; the kernels call
+``math`` themselves, which is the same library.
 """
 
 from __future__ import annotations
 
-import math
+from functools import cache
 
 import numpy as np
 
-from gear_vib_node.jit import kernel
 
+@cache
+def _kernels():
+    """The compiled loops, imported at the first call (numba loads with them)."""
+    from gear_vib_node.model import libm_kernels
 
-@kernel
-def _sin(x, out):
-    for i in range(x.size):
-        out[i] = math.sin(x[i])
-
-
-@kernel
-def _cos(x, out):
-    for i in range(x.size):
-        out[i] = math.cos(x[i])
-
-
-@kernel
-def _tan(x, out):
-    for i in range(x.size):
-        out[i] = math.tan(x[i])
-
-
-@kernel
-def _arccos(x, out):
-    for i in range(x.size):
-        out[i] = math.acos(x[i])
-
-
-@kernel
-def _arctan2(y, x, out):
-    for i in range(y.size):
-        out[i] = math.atan2(y[i], x[i])
-
-
-@kernel
-def _hypot(x, y, out):
-    for i in range(x.size):
-        out[i] = math.hypot(x[i], y[i])
-
-
-@kernel
-def _power(x, p, out):
-    for i in range(x.size):
-        out[i] = x[i] ** p[i]
+    return libm_kernels
 
 
 def _flat(a) -> np.ndarray:
@@ -95,34 +59,34 @@ def _binary(fn, x, y):
 
 def sin(x):
     """sin(x), x in rad."""
-    return _unary(_sin, x)
+    return _unary(_kernels().sin, x)
 
 
 def cos(x):
     """cos(x), x in rad."""
-    return _unary(_cos, x)
+    return _unary(_kernels().cos, x)
 
 
 def tan(x):
     """tan(x), x in rad."""
-    return _unary(_tan, x)
+    return _unary(_kernels().tan, x)
 
 
 def arccos(x):
     """arccos(x) (rad), x in [-1, 1]."""
-    return _unary(_arccos, x)
+    return _unary(_kernels().arccos, x)
 
 
 def arctan2(y, x):
     """The angle (rad) of the point (x, y) from the +x axis, in (-pi, pi]."""
-    return _binary(_arctan2, y, x)
+    return _binary(_kernels().arctan2, y, x)
 
 
 def hypot(x, y):
     """sqrt(x^2 + y^2) without overflow, in the unit of x and y."""
-    return _binary(_hypot, x, y)
+    return _binary(_kernels().hypot, x, y)
 
 
 def power(x, p):
     """x ** p for float64 x and p."""
-    return _binary(_power, x, p)
+    return _binary(_kernels().power, x, p)
