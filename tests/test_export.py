@@ -471,7 +471,12 @@ def test_every_recipe_is_checked():
 
 
 @pytest.mark.parametrize("name", sorted(recipes()))
-def test_the_recipe_runs(work, name):
+def test_the_recipe_runs(work, name, monkeypatch, tmp_path):
+    if name == "huggingface":
+        # its parquet builder reads local files: no hub, and its cache in the test's folder
+        monkeypatch.setenv("HF_HOME", str(tmp_path / "hf"))
+        monkeypatch.setenv("HF_DATASETS_OFFLINE", "1")
+        monkeypatch.setenv("HF_HUB_OFFLINE", "1")
     if name in OPTIONAL:
         mod = pytest.importorskip(OPTIONAL[name])
         if name == "huggingface" and not hasattr(mod, "load_dataset"):
