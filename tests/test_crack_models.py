@@ -120,3 +120,23 @@ def test_the_report_names_the_model_and_the_profile():
 def test_an_unknown_model_is_refused():
     with pytest.raises(ParamError, match="fault.crack_model.*fillet, tian, chen_shao"):
         Params.resolve(overrides={**SPUR, "fault.crack_model": "paris"})
+
+
+def test_on_a_rigid_base_tian_drops_five_to_ten_times_the_default(tooth):
+    """mesh.fillet_foundation false (Tian's and Wu's rigid base) leaves out the largest
+    compliance, which no crack touches: Tian's uniform drops at 1 and 2 mm are then the 5
+    to 10 times the default's (0.65 and 1.55 %) that issue 39 quotes of an independent
+    implementation of Tian's model, where on the foundation they are under 3 times."""
+    from gear_vib_node.model.tooth import compliance
+
+    roll = np.linspace(0.005, 0.01, 5)
+    rigid = compliance(tooth, roll, 206e9, 0.3, foundation=False)
+    found = compliance(tooth, roll, 206e9, 0.3)
+    assert np.all(rigid.foundation == 0.0) and np.all(found.foundation > found.bending)
+    np.testing.assert_array_equal(rigid.bending, found.bending)
+    for q, default in ((1.0, 0.65), (2.0, 1.55)):
+        tian = {"fault.crack_depth_mm": q, "fault.crack_model": "tian",
+                "fault.crack_profile": "uniform"}
+        on_base = min_stiffness_drop({**tian, "mesh.fillet_foundation": False})
+        assert 5.0 < on_base / default < 10.0, (q, on_base)
+        assert min_stiffness_drop(tian) / default < 3.0

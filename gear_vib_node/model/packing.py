@@ -238,7 +238,8 @@ def _coupling_forces(params: Values) -> tuple[float, float]:
     return f.amplitude * math.cos(f.phase), f.amplitude * math.sin(f.phase)
 
 
-_TABLE_KEYS = ("gear.", "material.", "mesh.face_slices")  # and the tooth faults' keys
+# and the tooth faults' keys
+_TABLE_KEYS = ("gear.", "material.", "mesh.face_slices", "mesh.fillet_foundation")
 
 
 def mesh_tables(params: Values) -> MeshTables:

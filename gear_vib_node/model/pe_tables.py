@@ -144,12 +144,14 @@ def _pair_tables(pg: PairGeometry, comp1: list[np.ndarray], comp2: list[np.ndarr
 
 
 def _profile_compliances(geo, roll: np.ndarray, youngs: float, poisson: float,
-                         damage) -> list[np.ndarray]:
-    """A profile's total compliance per slice (one entry when it is alike across)."""
+                         damage, foundation: bool = True) -> list[np.ndarray]:
+    """A profile's total compliance per slice (one entry when it is alike across);
+    ``foundation`` False leaves Sainsot's fillet foundation out (a rigid base)."""
     if damage is None or damage.thinning is None:
-        return [compliance(geo, roll, youngs, poisson).total]
+        return [compliance(geo, roll, youngs, poisson, foundation=foundation).total]
     rows = damage.thinning if not damage.uniform else damage.thinning[:1]
-    return [compliance(geo, roll, youngs, poisson, thinning=t).total for t in rows]
+    return [compliance(geo, roll, youngs, poisson, thinning=t, foundation=foundation).total
+            for t in rows]
 
 
 def build_tables(params: Values) -> tuple[MeshTables, PairGeometry]:
@@ -168,9 +170,10 @@ def build_tables(params: Values) -> tuple[MeshTables, PairGeometry]:
     for gear, damaged in enumerate((teeth1, teeth2)):
         for i, tooth in enumerate(damaged, start=1):
             teeth[gear, tooth] = i
-    comp1 = [_profile_compliances(pg.pinion, roll1, pg.youngs[0], pg.poisson[0], d)
+    found = bool(params["mesh.fillet_foundation"])
+    comp1 = [_profile_compliances(pg.pinion, roll1, pg.youngs[0], pg.poisson[0], d, found)
              for d in profiles1]
-    comp2 = [_profile_compliances(pg.gear, roll2, pg.youngs[1], pg.poisson[1], d)
+    comp2 = [_profile_compliances(pg.gear, roll2, pg.youngs[1], pg.poisson[1], d, found)
              for d in profiles2]
     d_lo, d_hi = d_range(pg)
     rho0 = d_lo - pg.sq2o

@@ -202,11 +202,13 @@ class Compliance:
 
 
 def compliance(geo: ToothGeometry, roll: np.ndarray, youngs: float, poisson: float,
-               thinning: np.ndarray | None = None) -> Compliance:
+               thinning: np.ndarray | None = None, foundation: bool = True) -> Compliance:
     """The tooth's compliances per unit face width at the contact points ``roll`` (m).
 
     ``thinning`` (optional, m, one value per point of ``geo.profile``): removed from the
     half thickness of each section (how a fault thins a tooth: model/damage.py).
+    ``foundation`` False: the beam on a rigid base, no fillet-foundation term (zeros), as
+    Tian (2004) and Wu, Zuo & Parey (2008) take the tooth (`mesh.fillet_foundation`).
     """
     y, h = geo.profile
     if thinning is not None:
@@ -214,8 +216,9 @@ def compliance(geo: ToothGeometry, roll: np.ndarray, youngs: float, poisson: flo
     _, y_c, h_c, a1 = contact_point(geo, roll)
     bend, shear, axial = beam_compliance(y, h, geo.root_section_height, y_c, h_c, a1,
                                          youngs, poisson)
-    return Compliance(np.asarray(roll, float), bend, shear, axial,
-                      foundation_compliance(geo, y_c, h_c, a1, youngs))
+    found = (foundation_compliance(geo, y_c, h_c, a1, youngs) if foundation
+             else np.zeros_like(bend))
+    return Compliance(np.asarray(roll, float), bend, shear, axial, found)
 
 
 def beam_compliance(y: np.ndarray, h: np.ndarray, y0: float, y_c, h_c, a1, youngs: float,

@@ -4,8 +4,10 @@ On the Table 2 teeth as a spur pair (helix 0, bores 20 and 40 mm, the crack at 4
 pinion tooth 0), for each model (``fault.crack_model``) and depth profile
 (``fault.crack_profile``): the drop of the cracked window's minimum mesh stiffness
 against depth, 0.25 to 3 mm, from ``gear-vib stiffness``'s report; and a figure of the
-sections each model counts for a 1.5 mm crack. Writes the figures and ``results.json``
-into the output folder and the table into docs/FAULTS.md between its markers.
+sections each model counts for a 1.5 mm crack. The same drops once more on a rigid base
+(``mesh.fillet_foundation`` false: no fillet-foundation compliance), the setting of Tian
+2004 and Wu, Zuo & Parey 2008. Writes the figures and ``crack_models.json`` into the
+output folder and the two tables into docs/FAULTS.md between their markers.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ SPUR = {"mesh.stiffness_model": "potential_energy", "gear.helix_angle_deg": 0.0,
 DEPTHS_MM = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5, 2.75, 3.0)
 SECTION_MM = 1.5
 PAGE = "crack-models"  # the markers of the generated table (pages/markers.py)
+RIGID_PAGE = "crack-models-rigid"  # ... and of the rigid base's
 LABELS = {"fillet": "fillet (the default)", "tian": "Tian 2004",
           "chen_shao": "Chen & Shao 2011"}
 
@@ -39,15 +42,18 @@ def min_stiffness_drop(over: dict) -> float:
     return 100.0 * (1.0 - f["k_min_faulty"] / f["k_min_healthy"])
 
 
-def drops() -> dict[str, list[float]]:
-    """Per "model, profile": the drop (%) at each of DEPTHS_MM."""
+def drops(foundation: bool = True) -> dict[str, list[float]]:
+    """Per "model, profile": the drop (%) at each of DEPTHS_MM, with or without the
+    fillet foundation (``mesh.fillet_foundation``)."""
     out = {}
     for model in CRACK_MODELS:
         for profile in CRACK_PROFILES:
-            say(f"crack models: {model}, {profile}")
+            say(f"crack models: {model}, {profile}" + ("" if foundation else ", rigid base"))
             out[f"{model}, {profile}"] = [
                 min_stiffness_drop({"fault.crack_depth_mm": q, "fault.crack_model": model,
-                                    "fault.crack_profile": profile}) for q in DEPTHS_MM]
+                                    "fault.crack_profile": profile,
+                                    "mesh.fillet_foundation": foundation})
+                for q in DEPTHS_MM]
     return out
 
 
@@ -81,10 +87,13 @@ def main(argv: list[str] | None = None) -> int:
         "crack depth q (mm, along the crack)", "drop of the minimum mesh stiffness (%)",
         "Root crack at 45 deg, Table 2 teeth as a spur pair (bores 20/40 mm)"),
         args.out / "crack_models.png")
+    rigid = drops(foundation=False)
     (args.out / "crack_models.json").write_text(json.dumps(
-        {"depths_mm": DEPTHS_MM, "min_stiffness_drop_percent": found}, indent=1))
+        {"depths_mm": DEPTHS_MM, "min_stiffness_drop_percent": found,
+         "rigid_base_min_stiffness_drop_percent": rigid}, indent=1))
     if args.doc:
         write_between(args.doc, PAGE, table(found))
+        write_between(args.doc, RIGID_PAGE, table(rigid))
     say(f"crack models: {time.perf_counter() - t0:.0f} s")
     return 0
 

@@ -102,6 +102,11 @@ PHYSICS: tuple[Param, ...] = (  # the pair and its operating point
           "Face-width slices of the potential-energy stiffness: each slice is a spur "
           "section with its own tables where a tooth varies across the face (faults); a "
           "healthy pair's slices are alike and are integrated exactly.", lo=20, hi=400),
+    Param("mesh.fillet_foundation", "bool", True, "-",
+          "Potential-energy stiffness: Sainsot's fillet-foundation compliance of each "
+          "tooth (the rim's give under its root). false: each tooth's beam stands on a "
+          "rigid base, as in Tian 2004 and Wu, Zuo & Parey 2008, so that their crack "
+          "drops can be compared (docs/FAULTS.md)."),
     Param("material.pinion_youngs_modulus_gpa", "float", 206.0, "GPa",
           "Young's modulus E1 of the pinion (potential-energy stiffness).", lo=1.0,
           hi=1000.0),
