@@ -105,8 +105,8 @@ PHYSICS: tuple[Param, ...] = (  # the pair and its operating point
     Param("mesh.fillet_foundation", "bool", True, "-",
           "Potential-energy stiffness: Sainsot's fillet-foundation compliance of each "
           "tooth (the rim's give under its root). false: each tooth's beam stands on a "
-          "rigid base, as in Tian 2004 and Wu, Zuo & Parey 2008, so that their crack "
-          "drops can be compared (docs/FAULTS.md)."),
+          "rigid base, as in Tian 2004 and Wu, Zuo & Parey 2008, so that a fault's "
+          "stiffness drop can be set beside theirs (docs/FAULTS.md)."),
     Param("material.pinion_youngs_modulus_gpa", "float", 206.0, "GPa",
           "Young's modulus E1 of the pinion (potential-energy stiffness).", lo=1.0,
           hi=1000.0),
