@@ -9,6 +9,7 @@ NETNS   := unshare -n env ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST sh -c
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
 .PHONY: run test test-inner lint bench soak samples reproduce faults crack-models bearings diagnostics \
+	diagnostics-benchmark \
 	bearing-diagnostics pod layouts clean
 
 # numba's on-disk cache tracks each kernel's own file, not the compilation policy in
@@ -92,9 +93,13 @@ crack-models: $(KSTAMP)
 bearings: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.studies.bearings --out docs/figures/bearings
 
-# docs/DIAGNOSTICS.md: a dataset of healthy and cracked pinions, its indicators and a
-# baseline classifier (the dataset goes to out/diagnostics; a LocalCluster on 127.0.0.1)
-diagnostics: $(KSTAMP)
+# docs/DIAGNOSTICS.md's crack sections: the benchmark (a dataset of healthy and cracked
+# pinions, its indicators and a baseline classifier; about 2 minutes, the dataset in
+# out/diagnostics, a LocalCluster on 127.0.0.1), then the probability of detection (`pod`,
+# about 8 minutes)
+diagnostics: diagnostics-benchmark pod
+
+diagnostics-benchmark: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.studies.diagnostics --data out/diagnostics \
 		--out docs/figures/diagnostics --doc docs/DIAGNOSTICS.md
 
@@ -107,8 +112,7 @@ bearing-diagnostics: $(KSTAMP)
 
 # docs/DIAGNOSTICS.md, Probability of detection: a50, a90 and a90/95 of FM4, NA4, the TSA
 # residual's kurtosis and SER for each crack model (MIL-HDBK-1823A hit/miss; about 8
-# minutes on 2 cores: 912 members; the dataset goes to out/pod). Not part of `make
-# diagnostics`, which stays at about 2 minutes: run both to regenerate the whole page
+# minutes on 2 cores: 912 members; the dataset goes to out/pod), alone
 pod: $(KSTAMP)
 	$(BIN)/python -m gear_vib_node.studies.pod --data out/pod --out docs/figures/pod \
 		--doc docs/DIAGNOSTICS.md
