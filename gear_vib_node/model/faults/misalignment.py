@@ -60,7 +60,13 @@ by 300 um), and without it the start (the static equilibrium, the ball supports'
 is the aligned pair's. The coupling's stiffness against the shaft's own motion, K(theta)
 x, is left out too: its mean belongs to the aligned pair, in the support's stiffness, and
 the shaft's end at the coupling is not the pinion's centre the model moves. So are the
-coupling's own axial force and the 1x that a coupling's imperfections add. The signature
+coupling's own axial force and the 1x that a coupling's imperfections add. Neither comes
+from a symmetric coupling model: a symmetric coupling's axial forces cancel, and the
+hexangular coupling of Xia et al. (2019, as petrobras/ross computes its angular force,
+sum over three link pairs of |sin(theta + 4a)| e^{i(theta + pi + 4a)}, a = 0, pi/6,
+pi/3) turns angular misalignment into 3x and 9x lines (0.64 and 0.03 of its amplitude
+forward), with no 1x: its three pairs cancel every harmonic that is not a multiple of
+three. The signature
 is the vibration analyst's rule of thumb, parallel misalignment shows at 2x radially
 (Sekhar & Prabhu 1995, "Effects of coupling misalignment on vibrations of rotating
 machinery", J. Sound Vib. 185(4) 655-671): the pinion's bearing forces and lateral
