@@ -53,3 +53,12 @@ def default_run() -> tuple[Simulation, Chunk]:
     """The default preset (present model, friction and fractal on, 1000 rpm), 0.2 s after
     a 0.1 s transient."""
     return run(duration=0.2, transient=0.1)
+
+
+def pytest_collection_modifyitems(config, items):
+    """The real-install tests (tests/test_install.py, one xdist group) first. Their worker
+    builds a venv and compiles the installed package's kernels in a process of its own
+    (2-3 minutes) while the other worker compiles the tree's kernels for the tests that
+    follow: started in file order instead, both workers compiled the tree's kernels at
+    once, a minute of the suite's two cores spent twice on the same work."""
+    items.sort(key=lambda item: item.get_closest_marker("xdist_group") is None)
