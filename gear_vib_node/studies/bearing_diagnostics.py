@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -38,12 +37,12 @@ from gear_vib_node.batch.classifier import (
     confusion,
     predict_held_out,
 )
-from gear_vib_node.batch.dataset import print_progress, read_manifest, run_dataset
 from gear_vib_node.batch.dataset_spec import DatasetSpec
-from gear_vib_node.batch.features import read_features, write_features
+from gear_vib_node.batch.features import read_features
 from gear_vib_node.pages.markers import say, write_between
 from gear_vib_node.plots.diagnostics import plot_confusion
 from gear_vib_node.studies.figures import plot_separation
+from gear_vib_node.studies.study_data import dataset_and_features
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = ROOT / "datasets" / "bearing_diagnostics.yaml"
@@ -66,23 +65,10 @@ FEATURES = ENVELOPE + TIME
 PAGE = "bearing-diagnostics"  # the markers of the generated part (pages/markers.py)
 
 
-def make_dataset(spec: DatasetSpec, data: Path) -> dict[str, Any]:
-    """The dataset on 2 workers into ``data`` (made afresh: the model may have changed
-    since): its wall time, members and size."""
-    shutil.rmtree(data, ignore_errors=True)
-    say(f"dataset: {spec.member_count} members on 2 workers into {data} ...")
-    t0 = time.monotonic()
-    _, failed = run_dataset(spec, data, workers=2, progress=print_progress)
-    wall = round(time.monotonic() - t0, 1)
-    rows = read_manifest(data / "manifest.csv")
-    return {"members": len(rows), "failed": failed, "wall_s": wall,
-            "bytes": sum((data / r["file"]).stat().st_size for r in rows
-                         if r["status"] == "done"),
-            "simulated_s": len(rows) * (spec.duration_s + spec.transient_s),
-            "recorded_s": len(rows) * spec.duration_s, "duration_s": spec.duration_s,
-            "cases": [c.name for c in spec.cases],
-            "speeds_rpm": sorted({float(r["speed_rpm"]) for r in rows}),
-            "seeds": list(spec.seeds)}
+def describe(rows: list[dict[str, str]], spec: DatasetSpec) -> dict[str, Any]:
+    """The dataset's figures of this study: recorded time (s) and speeds (rpm)."""
+    return {"recorded_s": len(rows) * spec.duration_s,
+            "speeds_rpm": sorted({float(r["speed_rpm"]) for r in rows})}
 
 
 def member_table(rows: list[dict[str, str]]) -> tuple[np.ndarray, list[dict[str, Any]]]:
@@ -325,16 +311,8 @@ def main(argv: list[str] | None = None) -> int:
     if sorted(spec.seeds) != sorted(TRAIN_SEEDS + TEST_SEEDS):
         raise SystemExit(f"{SPEC}: seeds {list(spec.seeds)}; the study trains on "
                          f"{list(TRAIN_SEEDS)} and tests on {list(TEST_SEEDS)}")
-    if args.reuse:
-        made = json.loads((out / "results.json").read_text())["dataset"]
-    else:
-        made = make_dataset(spec, data)
-    results: dict[str, Any] = {"dataset": made, "reused": args.reuse}
-    say("indicators ...")
-    t0 = time.monotonic()
-    features = data / "features.csv"
-    write_features(data, features, workers=2)
-    results["indicators_wall_s"] = round(time.monotonic() - t0, 1)
+    results, features = dataset_and_features(spec, data, out, args.reuse,
+                                             lambda rows: describe(rows, spec))
     x, labels = member_table(read_features(features))
     results["separation"] = separation(x, labels)
     results["strongest"] = strongest(results["separation"])

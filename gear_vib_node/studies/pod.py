@@ -22,14 +22,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import time
 from pathlib import Path
 from typing import Any
 
-from gear_vib_node.batch.dataset import print_progress, read_manifest, run_dataset
 from gear_vib_node.batch.dataset_spec import DatasetSpec
-from gear_vib_node.batch.features import read_features, write_features
+from gear_vib_node.batch.features import read_features
 from gear_vib_node.batch.pod_table import (
     compact,
     hit_counts,
@@ -38,6 +36,7 @@ from gear_vib_node.batch.pod_table import (
     table_lines,
 )
 from gear_vib_node.pages.markers import say, write_between
+from gear_vib_node.studies.study_data import dataset_and_features
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = ROOT / "datasets" / "pod.yaml"
@@ -53,22 +52,9 @@ COMMAND = (f"gear-vib pod out/pod/features.csv --size {SIZE} --indicators "
            "--plot pod.png --out pod.json")
 
 
-def make_dataset(spec: DatasetSpec, data: Path) -> dict[str, Any]:
-    """The dataset on 2 workers into ``data`` (made afresh: the model may have changed
-    since): its wall time (s), members and size (bytes)."""
-    shutil.rmtree(data, ignore_errors=True)
-    say(f"dataset: {spec.member_count} members on 2 workers into {data} ...")
-    t0 = time.monotonic()
-    _, failed = run_dataset(spec, data, workers=2, progress=print_progress)
-    wall = round(time.monotonic() - t0, 1)
-    rows = read_manifest(data / "manifest.csv")
-    return {"members": len(rows), "failed": failed, "wall_s": wall,
-            "bytes": sum((data / r["file"]).stat().st_size for r in rows
-                         if r["status"] == "done"),
-            "simulated_s": len(rows) * (spec.duration_s + spec.transient_s),
-            "duration_s": spec.duration_s, "seeds": list(spec.seeds),
-            "cases": [c.name for c in spec.cases],
-            "points": sorted({(float(r["speed_rpm"]), float(r["pinion_torque"]))
+def describe(rows: list[dict[str, str]]) -> dict[str, Any]:
+    """The dataset's figures of this study: its operating points (rpm, N*m)."""
+    return {"points": sorted({(float(r["speed_rpm"]), float(r["pinion_torque"]))
                               for r in rows})}
 
 
@@ -144,16 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     data, out = Path(args.data), Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     spec = DatasetSpec.read(args.spec)
-    if args.reuse:
-        made = json.loads((out / "results.json").read_text())["dataset"]
-    else:
-        made = make_dataset(spec, data)
-    results: dict[str, Any] = {"dataset": made, "reused": args.reuse, "command": COMMAND}
-    say("indicators ...")
-    t0 = time.monotonic()
-    features = data / "features.csv"
-    write_features(data, features, workers=2)
-    results["indicators_wall_s"] = round(time.monotonic() - t0, 1)
+    results, features = dataset_and_features(spec, data, out, args.reuse, describe)
+    results["command"] = COMMAND
     rows = select_signal(read_features(features), SIGNAL)
     pod = pod_of(rows, SIZE, INDICATORS, BY, BASELINE, FALSE_ALARM)
     from gear_vib_node.plots.pod import plot_pod
